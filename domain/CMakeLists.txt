@@ -1,0 +1,16 @@
+# The domain: pure algorithms over Eigen and the standard library
+# (header-only Boost maths/random allowed). No I/O of any kind.
+add_library(boptgmm_domain
+  src/random.cc
+  src/gmm.cc
+  src/demonstration.cc
+  src/em.cc
+  src/gmr.cc
+  src/stability.cc
+  src/rollout.cc
+  src/update_space.cc
+)
+add_library(boptgmm::domain ALIAS boptgmm_domain)
+target_include_directories(boptgmm_domain PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(boptgmm_domain PUBLIC Eigen3::Eigen Boost::headers)
+boptgmm_layer_options(boptgmm_domain)

@@ -1,0 +1,40 @@
+#!/usr/bin/env bash
+# Sets up a fresh Debian 12 machine for bopt-gmm and builds it in Release.
+#   scripts/setup.sh            install packages, configure and build into ./build
+#   BUILD_DIR=out scripts/setup.sh   build elsewhere
+# Needs root or sudo for apt-get; safe to run again (it only installs what is missing).
+set -euo pipefail
+
+repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+build_dir=${BUILD_DIR:-$repo/build}
+
+# Debian packages, by the layer that needs them (docs/architecture.md):
+#   toolchain                 build-essential cmake
+#   domain                    libeigen3-dev libboost-dev (header-only maths/random)
+#   composition               libboost-program-options-dev libboost-graph-dev
+#   adapters/files            nlohmann-json3-dev
+#   tests                     catch2
+packages=(
+  build-essential cmake
+  libeigen3-dev libboost-dev
+  libboost-program-options-dev libboost-graph-dev
+  nlohmann-json3-dev
+  catch2
+)
+
+missing=()
+for p in "${packages[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if ((${#missing[@]})); then
+  sudo=""
+  [ "$(id -u)" -eq 0 ] || sudo="sudo"
+  echo "setup: installing ${missing[*]}"
+  $sudo apt-get update -qq
+  DEBIAN_FRONTEND=noninteractive $sudo apt-get install -y -qq --no-install-recommends "${missing[@]}"
+fi
+
+jobs=$(nproc 2>/dev/null || echo 2)
+cmake -S "$repo" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release ${CMAKE_ARGS:-}
+cmake --build "$build_dir" -j "$jobs"
+echo "setup: built into $build_dir"

@@ -1,0 +1,1 @@
+boptgmm_add_test(test_architecture SOURCES include_rules.cc architecture_test.cc)
