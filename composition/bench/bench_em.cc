@@ -1,0 +1,192 @@
+// `bopt-gmm-bench em`: EM fit time and result quality on a fixed synthetic
+// demonstration set (10 converging 3-D demos × 200 samples at 30 Hz → 2000×6 rows).
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <iomanip>
+#include <iostream>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "bench_commands.h"
+#include "boptgmm/domain/demonstration.h"
+#include "boptgmm/domain/em.h"
+#include "boptgmm/domain/errors.h"
+#include "boptgmm/domain/random.h"
+
+namespace boptgmm::bench {
+namespace {
+
+constexpr std::uint64_t kDataSeed = 20240607;
+constexpr std::uint64_t kFitSeed = 7;
+constexpr int kDemos = 10;
+constexpr int kSamplesPerDemo = 200;
+constexpr double kRateHz = 30.0;
+
+// Ten demonstrations that spiral into an attractor at the origin of the
+// object frame: each starts in a box 0.15–0.3 m away, decays exponentially
+// with a rotating, decaying lateral swing, plus 0.5 mm position noise.
+// Velocities are central differences, so every sample yields a row.
+Eigen::MatrixXd SyntheticRows() {
+  RandomEngine rng(kDataSeed);
+  std::vector<Demonstration> demos;
+  for (int demo = 0; demo < kDemos; ++demo) {
+    Eigen::Vector3d start(0.15 + 0.15 * UniformUnit(rng), -0.1 + 0.2 * UniformUnit(rng),
+                          0.1 + 0.1 * UniformUnit(rng));
+    const double rate = 0.6 + 0.3 * UniformUnit(rng);      // 1/s
+    const double swing = 0.03 + 0.03 * UniformUnit(rng);   // m
+    const double turn = 1.0 + 1.0 * UniformUnit(rng);      // rad/s
+    Demonstration d;
+    d.times.resize(kSamplesPerDemo);
+    d.positions.resize(kSamplesPerDemo, 3);
+    for (int t = 0; t < kSamplesPerDemo; ++t) {
+      const double time = t / kRateHz;
+      const double decay = std::exp(-rate * time);
+      const Eigen::Vector3d lateral(-std::sin(turn * time), std::cos(turn * time) - 1.0,
+                                    0.5 * std::sin(2.0 * turn * time));
+      Eigen::Vector3d p = decay * (start + swing * lateral);
+      for (int i = 0; i < 3; ++i) p(i) += 0.0005 * StandardNormal(rng);
+      d.times(t) = time;
+      d.positions.row(t) = p.transpose();
+    }
+    demos.push_back(std::move(d));
+  }
+  return BuildTrainingRows(demos, {.velocity_estimate = VelocityEstimate::kCentralDifference});
+}
+
+struct Arguments {
+  int repeats = 10;
+  std::vector<int> components{3, 5, 7};
+  std::vector<int> n_inits{1, 20};
+  bool standardise_init = false;
+  std::string data_file;
+};
+
+void PrintHelp() {
+  std::cout << "usage: bopt-gmm-bench em [--repeats N] [--components K] [--n-init N]\n"
+               "                          [--standardise-init] [--write-data FILE]\n\n"
+               "Fits a full-covariance GMM by EM to a fixed synthetic set of 10 converging\n"
+               "3-D demonstrations x 200 samples (2000 x 6 rows [s, s_dot]) and prints the\n"
+               "median and minimum time per fit, the mean log-likelihood and iterations.\n"
+               "Defaults: K in {3, 5, 7}, n_init in {1, 20}, 10 repeats, reg_covar 1e-6,\n"
+               "tol 1e-3, max_iter 100, k-means on raw coordinates (--standardise-init:\n"
+               "on standardised ones). --write-data writes the rows as CSV (no header).\n";
+}
+
+bool ParseInt(const char* text, int minimum, int* out) {
+  char* end = nullptr;
+  const long value = std::strtol(text, &end, 10);
+  if (end == text || *end != '\0' || value < minimum || value > 1000000) return false;
+  *out = static_cast<int>(value);
+  return true;
+}
+
+// Returns 0 to run, or an exit code (help printed, or a usage error).
+int Parse(int argc, char** argv, Arguments* args) {
+  for (int i = 1; i < argc; ++i) {
+    const std::string flag = argv[i];
+    if (flag == "--help" || flag == "-h") {
+      PrintHelp();
+      return -1;
+    }
+    if (flag == "--standardise-init") {
+      args->standardise_init = true;
+      continue;
+    }
+    if (i + 1 >= argc) {
+      std::cerr << "bopt-gmm-bench em: " << flag << " needs a value\n";
+      return 2;
+    }
+    const char* value = argv[++i];
+    int number = 0;
+    if (flag == "--write-data") {
+      args->data_file = value;
+    } else if (flag == "--repeats" && ParseInt(value, 1, &number)) {
+      args->repeats = number;
+    } else if (flag == "--components" && ParseInt(value, 1, &number)) {
+      args->components = {number};
+    } else if (flag == "--n-init" && ParseInt(value, 1, &number)) {
+      args->n_inits = {number};
+    } else {
+      std::cerr << "bopt-gmm-bench em: bad option or value: " << flag << " " << value << "\n";
+      return 2;
+    }
+  }
+  return 0;
+}
+
+bool WriteCsv(const Eigen::MatrixXd& rows, const std::string& path) {
+  std::ofstream out(path);
+  if (!out) return false;
+  out << std::setprecision(17);
+  for (Eigen::Index r = 0; r < rows.rows(); ++r) {
+    for (Eigen::Index c = 0; c < rows.cols(); ++c) out << (c ? "," : "") << rows(r, c);
+    out << "\n";
+  }
+  return static_cast<bool>(out);
+}
+
+}  // namespace
+
+int RunEm(int argc, char** argv) {
+  Arguments args;
+  if (const int code = Parse(argc, argv, &args); code != 0) return code < 0 ? 0 : code;
+
+  const Eigen::MatrixXd rows = SyntheticRows();
+  if (!args.data_file.empty()) {
+    if (!WriteCsv(rows, args.data_file)) {
+      std::cerr << "bopt-gmm-bench em: cannot write " << args.data_file << "\n";
+      return 1;
+    }
+    std::cout << "wrote " << rows.rows() << " x " << rows.cols() << " rows to "
+              << args.data_file << "\n";
+  }
+
+  std::cout << "EM on " << rows.rows() << " x " << rows.cols() << " rows, " << args.repeats
+            << " repeats per setting (same seed each repeat)\n";
+  std::cout << std::left << std::setw(4) << "K" << std::setw(8) << "n_init" << std::setw(13)
+            << "median ms" << std::setw(10) << "min ms" << std::setw(14) << "mean loglik"
+            << std::setw(7) << "iters" << "converged\n";
+  for (const int k : args.components) {
+    for (const int n_init : args.n_inits) {
+      const EmOptions options{
+          .num_components = k, .n_init = n_init, .standardise_init = args.standardise_init};
+      std::vector<double> milliseconds;
+      double loglik = 0.0;
+      int iterations = 0;
+      bool converged = false;
+      try {
+        for (int r = 0; r < args.repeats; ++r) {
+          RandomEngine rng(kFitSeed);
+          const auto begin = std::chrono::steady_clock::now();
+          const EmResult result = FitGmm(rows, 3, options, rng);
+          const auto end = std::chrono::steady_clock::now();
+          milliseconds.push_back(std::chrono::duration<double, std::milli>(end - begin).count());
+          loglik = result.summary.mean_log_likelihood;
+          iterations = result.summary.iterations;
+          converged = result.summary.converged;
+        }
+      } catch (const Error& e) {
+        std::cerr << "bopt-gmm-bench em: K = " << k << ", n_init = " << n_init << ": "
+                  << e.what() << "\n";
+        return 1;
+      }
+      std::sort(milliseconds.begin(), milliseconds.end());
+      const double median = milliseconds[milliseconds.size() / 2];
+      std::cout << std::setw(4) << k << std::setw(8) << n_init << std::setw(13) << std::fixed
+                << std::setprecision(3) << median << std::setw(10) << milliseconds.front()
+                << std::setw(14) << std::setprecision(6) << loglik << std::setw(7)
+                << iterations << (converged ? "yes" : "no") << "\n";
+      std::cout.unsetf(std::ios::fixed);
+    }
+  }
+  return 0;
+}
+
+}  // namespace boptgmm::bench
