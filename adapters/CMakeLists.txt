@@ -1,0 +1,4 @@
+# One subdirectory per adapter; each keeps its vendor library PRIVATE.
+add_subdirectory(files)
+add_subdirectory(synthetic)
+add_subdirectory(mujoco)

@@ -1,0 +1,12 @@
+# Use-cases and the ports they drive. Speaks domain types only; no vendor headers.
+add_library(boptgmm_application
+  src/ports.cc
+  src/fit_policy.cc
+  src/episodes.cc
+  src/inspect_policy.cc
+  src/predict_velocities.cc
+)
+add_library(boptgmm::application ALIAS boptgmm_application)
+target_include_directories(boptgmm_application PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(boptgmm_application PUBLIC boptgmm::domain)
+boptgmm_layer_options(boptgmm_application)

@@ -1,0 +1,139 @@
+#pragma once
+/// @file
+/// Use-cases that execute skills: one episode, many episodes in parallel, and
+/// the evaluation of a GMR policy by its success rate.
+
+#include <cstdint>
+#include <functional>
+#include <map>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "boptgmm/application/ports/environment.h"
+#include "boptgmm/application/ports/episode_controller.h"
+#include "boptgmm/application/ports/parallel_executor.h"
+#include "boptgmm/domain/gmr.h"
+
+namespace boptgmm {
+
+/// Executes a GMR policy: the command is ṡ = f(s) at s = p_object_ee.
+/// Deterministic and stateless between steps; allocates only in the
+/// constructor.
+class GmrController final : public EpisodeController {
+ public:
+  /// @throws InvalidArgument when the policy's state dimension is not 3.
+  explicit GmrController(GmrPolicy policy);
+
+ private:
+  void DoBegin(std::uint64_t episode_seed, const Observation& initial) override;
+  Eigen::Vector3d DoCommand(const Observation& observation) noexcept override;
+
+  GmrPolicy policy_;
+  GmrWorkspace workspace_;
+  Eigen::VectorXd state_;
+  Eigen::VectorXd velocity_;
+};
+
+/// One recorded control period: what was seen, then what was commanded.
+struct EpisodeStep {
+  Observation observation;
+  /// The command issued after seeing `observation` (m/s, object frame).
+  Eigen::Vector3d command = Eigen::Vector3d::Zero();
+};
+
+/// How one episode ended.
+struct EpisodeOutcome {
+  std::uint64_t seed = 0;
+  /// The final status; never kRunning.
+  EpisodeStatus reason = EpisodeStatus::kHorizon;
+  bool success() const { return reason == EpisodeStatus::kSuccess; }
+  /// Control steps taken.
+  int steps = 0;
+  /// Progress joint at the end (m or rad).
+  double final_progress = 0.0;
+  /// Environment::FailureMessage() for kSimulationError, else empty.
+  std::string message;
+  /// Every step when recording was asked for (initial observation first, the
+  /// final observation last with a zero command), else empty.
+  std::vector<EpisodeStep> trajectory;
+};
+
+/// Options of RunEpisode.
+struct EpisodeOptions {
+  /// Keep every step in EpisodeOutcome::trajectory (reserved up front, so the
+  /// control loop still does not allocate).
+  bool record_trajectory = false;
+};
+
+/// Resets `environment` with `seed`, then alternates controller and
+/// environment until the episode ends (the environment enforces its horizon;
+/// as a guard the loop also stops after horizon + 1 steps, reporting
+/// kHorizon).
+/// @throws whatever Environment::Reset throws (ExternalError subclasses).
+EpisodeOutcome RunEpisode(Environment& environment, EpisodeController& controller,
+                          std::uint64_t seed, const EpisodeOptions& options = {});
+
+/// Makes one controller per worker.
+using ControllerFactory = std::function<std::unique_ptr<EpisodeController>()>;
+
+/// Runs one episode per seed on `executor`'s workers, each worker with its own
+/// environment (from `environments`) and controller (from `controllers`).
+/// Outcomes are in seed order and depend only on the seeds, not on the
+/// number of workers or the scheduling.
+/// @throws ExternalError when an environment cannot be made or reset.
+std::vector<EpisodeOutcome> RunEpisodes(const EnvironmentFactory& environments,
+                                        const ControllerFactory& controllers,
+                                        const std::vector<std::uint64_t>& seeds,
+                                        ParallelExecutor& executor,
+                                        const EpisodeOptions& options = {});
+
+/// Seeds for `count` episodes of a run: DeriveSeed(run_seed, i).
+std::vector<std::uint64_t> EpisodeSeeds(std::uint64_t run_seed, int count);
+
+/// A binomial proportion's Wilson score interval.
+struct ProportionInterval {
+  double low = 0.0;
+  double high = 1.0;
+};
+
+/// Wilson score interval for `successes` out of `trials` at the normal
+/// quantile z (1.959964 for 95 %). trials = 0 gives [0, 1].
+/// @throws InvalidArgument when successes > trials, either is negative or z <= 0.
+ProportionInterval WilsonInterval(int successes, int trials, double z = 1.959963984540054);
+
+/// Aggregate of a set of episodes.
+struct EvaluationSummary {
+  int episodes = 0;
+  int successes = 0;
+  /// successes / episodes (0 when there are none).
+  double success_rate = 0.0;
+  /// Wilson 95 % interval of the success rate.
+  ProportionInterval interval;
+  /// Mean control steps per episode.
+  double mean_steps = 0.0;
+  /// Episodes per end reason, by ToString(reason); reasons that never
+  /// occurred are absent.
+  std::map<std::string, int> reasons;
+  /// Episodes that ended with kSimulationError: not the policy's failures.
+  int simulation_errors = 0;
+  /// Per-episode outcomes, in seed order.
+  std::vector<EpisodeOutcome> outcomes;
+  /// A one-line human-readable report.
+  std::string Report() const;
+};
+
+/// Summarises outcomes (kept in the summary, in the given order).
+EvaluationSummary Summarise(std::vector<EpisodeOutcome> outcomes);
+
+/// Runs `policy` once per seed (RunEpisodes with one GmrController per
+/// worker) and summarises.
+/// @throws InvalidArgument when the policy's state dimension is not 3.
+/// @throws ExternalError when an environment cannot be made or reset.
+EvaluationSummary EvaluatePolicy(const GmrPolicy& policy, const EnvironmentFactory& environments,
+                                 const std::vector<std::uint64_t>& seeds,
+                                 ParallelExecutor& executor, const EpisodeOptions& options = {});
+
+}  // namespace boptgmm

@@ -1,0 +1,177 @@
+#include "boptgmm/application/episodes.h"
+
+#include <cmath>
+#include <exception>
+#include <sstream>
+#include <utility>
+
+#include "boptgmm/domain/errors.h"
+#include "boptgmm/domain/random.h"
+
+namespace boptgmm {
+
+std::string_view ToString(EpisodeStatus status) {
+  switch (status) {
+    case EpisodeStatus::kRunning: return "running";
+    case EpisodeStatus::kSuccess: return "success";
+    case EpisodeStatus::kHorizon: return "horizon";
+    case EpisodeStatus::kLeftWorkspace: return "left_workspace";
+    case EpisodeStatus::kSimulationError: return "simulation_error";
+  }
+  return "unknown";
+}
+
+namespace {
+
+GmrPolicy CheckedThreeDimensional(GmrPolicy policy) {
+  if (policy.state_dim() != 3) {
+    throw InvalidArgument("GmrController: the policy's state dimension is " +
+                          std::to_string(policy.state_dim()) +
+                          ", but an environment's state (p_object_ee) has 3");
+  }
+  return policy;
+}
+
+}  // namespace
+
+GmrController::GmrController(GmrPolicy policy)
+    : policy_(CheckedThreeDimensional(std::move(policy))),
+      workspace_(policy_.MakeWorkspace()),
+      state_(Eigen::VectorXd::Zero(3)),
+      velocity_(Eigen::VectorXd::Zero(3)) {}
+
+void GmrController::DoBegin(std::uint64_t /*episode_seed*/, const Observation& /*initial*/) {}
+
+Eigen::Vector3d GmrController::DoCommand(const Observation& observation) noexcept {
+  state_ = observation.p_object_ee;
+  // A non-finite state gives kInvalidInput and a zero velocity; the
+  // environment will already have reported the divergence that caused it.
+  (void)policy_.Evaluate(state_, workspace_, velocity_);
+  return velocity_;
+}
+
+EpisodeOutcome RunEpisode(Environment& environment, EpisodeController& controller,
+                          std::uint64_t seed, const EpisodeOptions& options) {
+  EpisodeOutcome outcome;
+  outcome.seed = seed;
+  const int horizon = environment.info().horizon;
+  if (options.record_trajectory) outcome.trajectory.reserve(static_cast<std::size_t>(horizon) + 2);
+
+  Observation observation = environment.Reset(seed);
+  controller.Begin(seed, observation);
+  EpisodeStatus status = EpisodeStatus::kRunning;
+  int steps = 0;
+  while (status == EpisodeStatus::kRunning) {
+    if (steps > horizon) {  // an environment that ignores its own horizon
+      status = EpisodeStatus::kHorizon;
+      break;
+    }
+    const Eigen::Vector3d command = controller.Command(observation);
+    if (options.record_trajectory) outcome.trajectory.push_back({observation, command});
+    const StepResult result = environment.Step(command);
+    observation = result.observation;
+    status = result.status;
+    ++steps;
+  }
+  if (options.record_trajectory) outcome.trajectory.push_back({observation, Eigen::Vector3d::Zero()});
+  outcome.reason = status;
+  outcome.steps = steps;
+  outcome.final_progress = observation.object_joint;
+  if (status == EpisodeStatus::kSimulationError) outcome.message = environment.FailureMessage();
+  return outcome;
+}
+
+std::vector<EpisodeOutcome> RunEpisodes(const EnvironmentFactory& environments,
+                                        const ControllerFactory& controllers,
+                                        const std::vector<std::uint64_t>& seeds,
+                                        ParallelExecutor& executor,
+                                        const EpisodeOptions& options) {
+  const int workers = executor.num_workers();
+  // Made lazily by the worker that uses them, so environments are built in
+  // parallel; a worker only ever touches its own slot.
+  std::vector<std::unique_ptr<Environment>> worker_environments(static_cast<std::size_t>(workers));
+  std::vector<std::unique_ptr<EpisodeController>> worker_controllers(
+      static_cast<std::size_t>(workers));
+  std::vector<EpisodeOutcome> outcomes(seeds.size());
+  executor.ForEach(static_cast<int>(seeds.size()), [&](int index, int worker) {
+    auto& environment = worker_environments[static_cast<std::size_t>(worker)];
+    auto& controller = worker_controllers[static_cast<std::size_t>(worker)];
+    if (!environment) environment = environments.Create();
+    if (!controller) controller = controllers();
+    outcomes[static_cast<std::size_t>(index)] =
+        RunEpisode(*environment, *controller, seeds[static_cast<std::size_t>(index)], options);
+  });
+  return outcomes;
+}
+
+std::vector<std::uint64_t> EpisodeSeeds(std::uint64_t run_seed, int count) {
+  if (count < 0) throw InvalidArgument("EpisodeSeeds: count = " + std::to_string(count) + " < 0");
+  std::vector<std::uint64_t> seeds(static_cast<std::size_t>(count));
+  for (int i = 0; i < count; ++i) {
+    seeds[static_cast<std::size_t>(i)] = DeriveSeed(run_seed, static_cast<std::uint64_t>(i));
+  }
+  return seeds;
+}
+
+ProportionInterval WilsonInterval(int successes, int trials, double z) {
+  if (trials < 0 || successes < 0 || successes > trials || !(z > 0.0)) {
+    std::ostringstream message;
+    message << "WilsonInterval: need 0 <= successes <= trials and z > 0, got successes = "
+            << successes << ", trials = " << trials << ", z = " << z;
+    throw InvalidArgument(message.str());
+  }
+  if (trials == 0) return {0.0, 1.0};
+  const double n = trials;
+  const double p = successes / n;
+  const double z2 = z * z;
+  const double centre = (p + z2 / (2.0 * n)) / (1.0 + z2 / n);
+  const double half = z * std::sqrt(p * (1.0 - p) / n + z2 / (4.0 * n * n)) / (1.0 + z2 / n);
+  // Exact 0 and 1 at the extremes, where rounding could leave 1e-17 outside.
+  ProportionInterval interval{centre - half, centre + half};
+  if (successes == 0) interval.low = 0.0;
+  if (successes == trials) interval.high = 1.0;
+  return interval;
+}
+
+EvaluationSummary Summarise(std::vector<EpisodeOutcome> outcomes) {
+  EvaluationSummary summary;
+  summary.episodes = static_cast<int>(outcomes.size());
+  double total_steps = 0.0;
+  for (const EpisodeOutcome& outcome : outcomes) {
+    if (outcome.success()) ++summary.successes;
+    if (outcome.reason == EpisodeStatus::kSimulationError) ++summary.simulation_errors;
+    ++summary.reasons[std::string(ToString(outcome.reason))];
+    total_steps += outcome.steps;
+  }
+  if (summary.episodes > 0) {
+    summary.success_rate = static_cast<double>(summary.successes) / summary.episodes;
+    summary.mean_steps = total_steps / summary.episodes;
+  }
+  summary.interval = WilsonInterval(summary.successes, summary.episodes);
+  summary.outcomes = std::move(outcomes);
+  return summary;
+}
+
+std::string EvaluationSummary::Report() const {
+  std::ostringstream out;
+  out.setf(std::ios::fixed);
+  out.precision(1);
+  out << successes << "/" << episodes << " episodes succeeded (" << 100.0 * success_rate
+      << " %, 95 % CI " << 100.0 * interval.low << "–" << 100.0 * interval.high
+      << " %), mean length " << mean_steps << " steps; reasons:";
+  for (const auto& [name, count] : reasons) out << " " << name << " " << count;
+  return out.str();
+}
+
+EvaluationSummary EvaluatePolicy(const GmrPolicy& policy, const EnvironmentFactory& environments,
+                                 const std::vector<std::uint64_t>& seeds,
+                                 ParallelExecutor& executor, const EpisodeOptions& options) {
+  GmrController check(policy);  // fail on a wrong dimension before starting workers
+  (void)check;
+  const ControllerFactory controllers = [&policy] {
+    return std::make_unique<GmrController>(policy);
+  };
+  return Summarise(RunEpisodes(environments, controllers, seeds, executor, options));
+}
+
+}  // namespace boptgmm

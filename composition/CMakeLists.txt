@@ -1,0 +1,23 @@
+# The bopt-gmm executable: flags and config files, and the wiring of adapters
+# into use-cases. Boost.program_options stays private to this target.
+add_executable(bopt-gmm
+  src/main.cc
+  src/cli.cc
+  src/fit_command.cc
+  src/predict_command.cc
+  src/inspect_command.cc
+  src/quickstart_command.cc
+)
+target_link_libraries(bopt-gmm PRIVATE
+  boptgmm::application boptgmm::infrastructure
+  boptgmm::adapter_files boptgmm::adapter_synthetic
+  Boost::program_options)
+target_compile_definitions(bopt-gmm PRIVATE BOPTGMM_VERSION="${PROJECT_VERSION}")
+boptgmm_layer_options(bopt-gmm)
+
+if(BOPTGMM_BUILD_BENCHMARKS)
+  add_subdirectory(bench)
+endif()
+# The simulation commands (demos, evaluate) of the MuJoCo adapter.
+target_sources(bopt-gmm PRIVATE src/command_demos.cc src/command_evaluate.cc)
+target_link_libraries(bopt-gmm PRIVATE boptgmm::adapter_mujoco)

@@ -1,0 +1,12 @@
+#pragma once
+// The sub-commands of bopt-gmm. Each receives argv with argv[0] = its name
+// and returns the process exit code (cli.h: 0 success, 1 failure, 2 usage).
+
+namespace boptgmm::cli {
+
+int RunFit(int argc, char** argv);
+int RunPredict(int argc, char** argv);
+int RunInspect(int argc, char** argv);
+int RunQuickstart(int argc, char** argv);
+
+}  // namespace boptgmm::cli

@@ -1,0 +1,129 @@
+// bopt-gmm fit: demo CSV -> EM -> policy JSON.
+
+#include <iostream>
+
+#include "boptgmm/adapters/files/demo_csv.h"
+#include "boptgmm/adapters/files/policy_json.h"
+#include "boptgmm/application/fit_policy.h"
+#include "cli.h"
+#include "commands.h"
+
+namespace boptgmm::cli {
+namespace {
+
+const CommandInfo kInfo{
+    .name = "fit",
+    .synopsis = "--demos FILE --components K --out FILE [options]",
+    .summary = "Fits a K-component full-covariance GMM over [s, ds/dt] to the demonstrations\n"
+               "in FILE (demo CSV, see docs/file-formats.md) by EM and writes the policy\n"
+               "JSON. Prints iterations, convergence, mean log-likelihood and BIC.",
+};
+
+po::options_description Options() {
+  const EmOptions defaults;
+  po::options_description options("Options");
+  options.add_options()
+      ("demos", po::value<std::string>()->value_name("FILE")->required(),
+       "demonstrations (CSV: demo,t,x,y,z[,vx,vy,vz])")
+      ("components", po::value<int>()->value_name("K")->required(), "number of components K")
+      ("out", po::value<std::string>()->value_name("FILE")->required(), "policy JSON to write")
+      ("seed", po::value<std::string>()->value_name("S")->default_value("0"),
+       "seed of EM's k-means++ initialisation")
+      ("reg-covar", po::value<double>()->value_name("R")->default_value(
+           defaults.reg_covar, FormatExact(defaults.reg_covar)),
+       "added to every covariance diagonal")
+      ("n-init", po::value<int>()->value_name("N")->default_value(defaults.n_init),
+       "initialisations; the best log-likelihood wins")
+      ("max-iter", po::value<int>()->value_name("N")->default_value(defaults.max_iter),
+       "EM iterations per initialisation")
+      ("tol", po::value<double>()->value_name("T")->default_value(
+           defaults.tol, FormatExact(defaults.tol)),
+       "stop when the mean log-likelihood changes by less")
+      ("velocity-estimate", po::value<std::string>()->value_name("HOW")->default_value("backward"),
+       "backward or central differences when the CSV has no vx,vy,vz")
+      ("format", po::value<std::string>()->value_name("FMT")->default_value("text"),
+       "output: text or json");
+  return options;
+}
+
+FitPolicyOptions ToFitOptions(const Invocation& in) {
+  FitPolicyOptions options;
+  options.em.num_components = Get<int>(in, "components");
+  options.em.reg_covar = RequireFinite(Get<double>(in, "reg-covar"), "--reg-covar");
+  options.em.n_init = Get<int>(in, "n-init");
+  options.em.max_iter = Get<int>(in, "max-iter");
+  options.em.tol = RequireFinite(Get<double>(in, "tol"), "--tol");
+  options.seed = ParseSeed(Get<std::string>(in, "seed"), "--seed");
+  const std::string estimate = Get<std::string>(in, "velocity-estimate");
+  if (estimate == "backward") {
+    options.training_rows.velocity_estimate = VelocityEstimate::kBackwardDifference;
+  } else if (estimate == "central") {
+    options.training_rows.velocity_estimate = VelocityEstimate::kCentralDifference;
+  } else {
+    throw UsageError("--velocity-estimate: '" + estimate + "' is not one of backward, central");
+  }
+  std::string why;
+  if (!options.IsValid(&why)) throw UsageError(why);
+  return options;
+}
+
+}  // namespace
+
+int RunFit(int argc, char** argv) {
+  return RunGuarded(kInfo.name, [&] {
+    const Invocation in = Parse(kInfo, Options(), argc, argv);
+    if (in.help_printed) return kExitSuccess;
+    const FitPolicyOptions options = ToFitOptions(in);
+    const bool json = IsJsonFormat(Get<std::string>(in, "format"));
+    Logger log(std::cerr, in.log_level);
+
+    // Wiring: CSV demonstrations in, JSON policy out.
+    const std::string demos_path = Get<std::string>(in, "demos");
+    const std::string out_path = Get<std::string>(in, "out");
+    const auto demos = MakeDemoCsvReader({.path = demos_path});
+    const auto store = MakeJsonPolicyStore({.path = out_path});
+    log.Info("fitting " + std::to_string(options.em.num_components) + " components to " +
+             demos_path);
+    const FitPolicyResult result =
+        FitPolicy(*demos, *store)
+            .Run(options, CommandProvenance(in));
+    const EmSummary& summary = result.summary();
+    const FitRecord& fit = result.document.fit;
+    log.Info("wrote " + out_path);
+    if (!summary.converged) {
+      log.Warning("EM did not converge within " + std::to_string(options.em.max_iter) +
+                  " iterations; consider raising --max-iter");
+    }
+
+    if (json) {
+      JsonOut out;
+      out.BeginObject()
+          .Key("iterations").Integer(summary.iterations)
+          .Key("converged").Bool(summary.converged)
+          .Key("mean_log_likelihood").Number(summary.mean_log_likelihood)
+          .Key("bic").Number(summary.bic)
+          .Key("aic").Number(summary.aic)
+          .Key("best_init").Integer(summary.best_init)
+          .Key("num_components").Integer(options.em.num_components)
+          .Key("num_demonstrations").Integer(fit.num_demonstrations)
+          .Key("num_samples").Integer(fit.num_samples)
+          .Key("seed").Unsigned(options.seed)
+          .Key("demos").String(demos_path)
+          .Key("policy").String(out_path)
+          .EndObject();
+      std::cout << out.str() << "\n";
+    } else {
+      std::cout << "fitted " << options.em.num_components << " components to "
+                << fit.num_samples << " samples from " << fit.num_demonstrations
+                << " demonstrations in " << demos_path << "\n"
+                << "iterations: " << summary.iterations << "\n"
+                << "converged: " << (summary.converged ? "yes" : "no") << "\n"
+                << "mean log-likelihood: " << Format(summary.mean_log_likelihood, 8) << "\n"
+                << "BIC: " << Format(summary.bic, 8) << "\n"
+                << "policy: " << out_path << "\n";
+    }
+    return kExitSuccess;
+  });
+}
+
+}  // namespace boptgmm::cli

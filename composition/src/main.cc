@@ -1,0 +1,63 @@
+// bopt-gmm: learn robot skills as GMMs and improve them by Bayesian
+// optimisation. This file only dispatches to the sub-commands.
+
+#include <cstring>
+#include <iostream>
+
+#include "cli.h"
+#include "commands.h"
+#include "simulation_commands.h"
+
+namespace {
+
+struct Command {
+  const char* name;
+  int (*run)(int, char**);
+  const char* summary;
+};
+
+constexpr Command kCommands[] = {
+    {"quickstart", boptgmm::cli::RunQuickstart,
+     "generate synthetic demos, fit a policy, roll it out (start here)"},
+    {"fit", boptgmm::cli::RunFit, "fit a GMM policy to demonstrations (CSV) by EM"},
+    {"predict", boptgmm::cli::RunPredict, "evaluate a policy's velocities at points (CSV)"},
+    {"inspect", boptgmm::cli::RunInspect, "show a policy's weights, means and stability"},
+    {"demos", boptgmm::cli::RunDemos, "record scripted demonstrations of a simulated task (CSV)"},
+    {"evaluate", boptgmm::cli::RunEvaluate, "success rate of a policy on a simulated task"},
+};
+
+void PrintUsage(std::ostream& out) {
+  out << "usage: bopt-gmm <command> [options]\n\n"
+         "Learns robot skills as Gaussian mixture models over [s, ds/dt] (fit by EM,\n"
+         "executed by Gaussian mixture regression).\n\ncommands:\n";
+  for (const Command& c : kCommands) {
+    out << "  " << c.name << std::string(12 - std::strlen(c.name), ' ') << c.summary << "\n";
+  }
+  out << "\n'bopt-gmm <command> --help' lists a command's options; "
+         "'bopt-gmm --version' prints the version.\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  if (argc < 2) {
+    PrintUsage(std::cerr);
+    return boptgmm::cli::kExitUsage;
+  }
+  const char* name = argv[1];
+  if (std::strcmp(name, "--help") == 0 || std::strcmp(name, "-h") == 0 ||
+      std::strcmp(name, "help") == 0) {
+    PrintUsage(std::cout);
+    return boptgmm::cli::kExitSuccess;
+  }
+  if (std::strcmp(name, "--version") == 0) {
+    std::cout << "bopt-gmm " << boptgmm::cli::SoftwareVersion() << "\n";
+    return boptgmm::cli::kExitSuccess;
+  }
+  for (const Command& c : kCommands) {
+    if (std::strcmp(name, c.name) == 0) return c.run(argc - 1, argv + 1);
+  }
+  std::cerr << "bopt-gmm: error: unknown command '" << name
+            << "' (see 'bopt-gmm --help')\n";
+  return boptgmm::cli::kExitUsage;
+}

@@ -1,0 +1,10 @@
+# Cross-cutting machinery: logging, thread pool, signal handling, progress.
+find_package(Threads REQUIRED)
+add_library(boptgmm_infrastructure
+  src/log.cc
+  src/thread_pool.cc
+)
+add_library(boptgmm::infrastructure ALIAS boptgmm_infrastructure)
+target_include_directories(boptgmm_infrastructure PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
+target_link_libraries(boptgmm_infrastructure PUBLIC Threads::Threads)
+boptgmm_layer_options(boptgmm_infrastructure)

@@ -1,0 +1,334 @@
+// Runs the real bopt-gmm binary in a temporary directory and checks exit
+// codes, messages and files, and that predict's output equals in-process GMR
+// evaluation of the stored policy bit for bit.
+
+#include <sys/wait.h>
+
+#include <charconv>
+#include <cstdlib>
+#include <cstring>
+#include <sstream>
+#include <string>
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include "adapters/temp_dir.h"
+#include "boptgmm/adapters/files/demo_csv.h"
+#include "boptgmm/adapters/files/policy_json.h"
+#include "boptgmm/domain/gmr.h"
+
+namespace boptgmm {
+namespace {
+
+using testing::ReadText;
+using testing::TempDir;
+using testing::WriteText;
+
+const std::string kBinary = std::string(BOPTGMM_BINARY_DIR) + "/bin/bopt-gmm";
+
+struct Outcome {
+  int exit_code = -1;
+  std::string out;
+  std::string err;
+};
+
+// Runs `bopt-gmm <args>` with the temp dir as working directory.
+Outcome Run(const TempDir& dir, const std::string& args) {
+  const std::string out_file = (dir / ".stdout").string();
+  const std::string err_file = (dir / ".stderr").string();
+  const std::string command = "cd '" + dir.path().string() + "' && '" + kBinary + "' " + args +
+                              " > '" + out_file + "' 2> '" + err_file + "' < /dev/null";
+  const int status = std::system(command.c_str());
+  Outcome outcome;
+  outcome.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  outcome.out = ReadText(out_file);
+  outcome.err = ReadText(err_file);
+  std::filesystem::remove(out_file);
+  std::filesystem::remove(err_file);
+  return outcome;
+}
+
+int CountLines(const std::string& text) {
+  return static_cast<int>(std::count(text.begin(), text.end(), '\n'));
+}
+
+// A failure: the exit code, and exactly one stderr line with the command's
+// prefix containing `part`.
+void CheckFails(const Outcome& outcome, int code, const std::string& command,
+                const std::string& part) {
+  INFO("stderr: " << outcome.err);
+  CHECK(outcome.exit_code == code);
+  CHECK(CountLines(outcome.err) == 1);
+  CHECK(outcome.err.rfind("bopt-gmm " + command + ": error: ", 0) == 0);
+  CHECK(outcome.err.find(part) != std::string::npos);
+}
+
+Eigen::MatrixXd ParseCsvBody(const std::string& text, std::string* header) {
+  std::istringstream in(text);
+  std::getline(in, *header);
+  std::vector<std::vector<double>> rows;
+  std::string line;
+  while (std::getline(in, line)) {
+    std::vector<double> row;
+    std::size_t start = 0;
+    while (true) {
+      const std::size_t comma = line.find(',', start);
+      const std::string field = line.substr(start, comma - start);
+      double value = 0.0;
+      const auto [ptr, ec] = std::from_chars(field.data(), field.data() + field.size(), value);
+      REQUIRE(ec == std::errc());
+      row.push_back(value);
+      if (comma == std::string::npos) break;
+      start = comma + 1;
+    }
+    rows.push_back(row);
+  }
+  Eigen::MatrixXd m(static_cast<Eigen::Index>(rows.size()), 3);
+  for (std::size_t r = 0; r < rows.size(); ++r) {
+    REQUIRE(rows[r].size() == 3);
+    for (int c = 0; c < 3; ++c) m(static_cast<Eigen::Index>(r), c) = rows[r][static_cast<std::size_t>(c)];
+  }
+  return m;
+}
+
+// Quickstart's demos, shared by the fit/predict/inspect cases.
+void MakeDemos(const TempDir& dir) {
+  const Outcome quickstart = Run(dir, "quickstart --out qs --demos 6 --seed 3");
+  REQUIRE(quickstart.exit_code == 0);
+}
+
+TEST_CASE("quickstart writes demos and a policy and reports roll-outs", "[integration][cli]") {
+  TempDir dir;
+  const Outcome outcome = Run(dir, "quickstart");
+  INFO(outcome.out << outcome.err);
+  REQUIRE(outcome.exit_code == 0);
+  CHECK(outcome.err.empty());
+  const std::filesystem::path out_dir = dir / "bopt-gmm-quickstart";
+  REQUIRE(std::filesystem::exists(out_dir / "demos.csv"));
+  REQUIRE(std::filesystem::exists(out_dir / "policy.json"));
+  CHECK(MakeDemoCsvReader({.path = out_dir / "demos.csv"})->Load().size() == 10);
+  const PolicyDocument policy = MakeJsonPolicyStore({.path = out_dir / "policy.json"})->Load();
+  CHECK(policy.gmm.num_components() == 5);
+  CHECK(policy.provenance.seed == 0);
+  CHECK(policy.provenance.demo_file == (std::filesystem::path("bopt-gmm-quickstart") / "demos.csv").string());
+  CHECK(outcome.out.find("\nstability: ") != std::string::npos);
+  CHECK(outcome.out.find("\nrollout 0: start (") != std::string::npos);
+  CHECK(outcome.out.find("\nrollout 2: start (") != std::string::npos);
+  CHECK(outcome.out.find("mm from the attractor") != std::string::npos);
+
+  // The same seed in another directory gives the same policy, bit for bit.
+  const Outcome again = Run(dir, "quickstart --out second");
+  REQUIRE(again.exit_code == 0);
+  CHECK(MakeJsonPolicyStore({.path = dir / "second" / "policy.json"})->Load().gmm == policy.gmm);
+  CHECK(ReadText(dir / "second" / "demos.csv") == ReadText(out_dir / "demos.csv"));
+}
+
+TEST_CASE("fit then predict equals in-process GMR of the stored policy, bit for bit",
+          "[integration][cli]") {
+  TempDir dir;
+  MakeDemos(dir);
+  const Outcome fit = Run(dir, "fit --demos qs/demos.csv --components 3 --seed 5 --out p.json");
+  INFO(fit.err);
+  REQUIRE(fit.exit_code == 0);
+  CHECK(fit.out.find("iterations: ") != std::string::npos);
+  CHECK(fit.out.find("converged: ") != std::string::npos);
+  CHECK(fit.out.find("mean log-likelihood: ") != std::string::npos);
+  CHECK(fit.out.find("BIC: ") != std::string::npos);
+
+  // Demo points, points between them and far away ones.
+  std::string points = "x,y,z\n";
+  const std::vector<Demonstration> demos = MakeDemoCsvReader({.path = dir / "qs/demos.csv"})->Load();
+  for (const Demonstration& demo : demos) {
+    for (Eigen::Index i = 0; i < demo.positions.rows(); i += 7) {
+      std::ostringstream row;
+      row.precision(17);
+      row << demo.positions(i, 0) << "," << demo.positions(i, 1) << ","
+          << demo.positions(i, 2) * 1.1 << "\n";
+      points += row.str();
+    }
+  }
+  points += "5,-5,5\n-0.3,0.0,1e-3\n";
+  WriteText(dir / "points.csv", points);
+  const int num_points = CountLines(points) - 1;
+
+  const Outcome to_file = Run(dir, "predict --policy p.json --input points.csv --output v.csv");
+  REQUIRE(to_file.exit_code == 0);
+  CHECK(to_file.out.empty());
+  const Outcome to_stdout = Run(dir, "predict --policy p.json --input points.csv");
+  REQUIRE(to_stdout.exit_code == 0);
+  CHECK(to_stdout.out == ReadText(dir / "v.csv"));
+
+  std::string header;
+  const Eigen::MatrixXd velocities = ParseCsvBody(to_stdout.out, &header);
+  CHECK(header == "vx,vy,vz");
+  REQUIRE(velocities.rows() == num_points);
+  const Eigen::MatrixXd inputs = [&] {
+    std::string h;
+    return ParseCsvBody(points, &h);
+  }();
+  const GmrPolicy policy(MakeJsonPolicyStore({.path = dir / "p.json"})->Load().gmm);
+  GmrWorkspace workspace = policy.MakeWorkspace();
+  Eigen::VectorXd expected(3);
+  int mismatches = 0;
+  for (Eigen::Index i = 0; i < inputs.rows(); ++i) {
+    const Eigen::VectorXd s = inputs.row(i).transpose();
+    (void)policy.Evaluate(s, workspace, expected);
+    for (int c = 0; c < 3; ++c) {
+      const double got = velocities(i, c);
+      if (std::memcmp(&got, &expected(c), sizeof(double)) != 0) ++mismatches;
+    }
+  }
+  CHECK(mismatches == 0);
+}
+
+TEST_CASE("fit with json format prints one object with the summary keys", "[integration][cli]") {
+  TempDir dir;
+  MakeDemos(dir);
+  const Outcome fit =
+      Run(dir, "fit --demos qs/demos.csv --components 2 --out p.json --format json --n-init 2");
+  REQUIRE(fit.exit_code == 0);
+  CHECK(CountLines(fit.out) == 1);
+  const nlohmann::json j = nlohmann::json::parse(fit.out);
+  REQUIRE(j.is_object());
+  CHECK(j["iterations"].is_number_integer());
+  CHECK(j["converged"].is_boolean());
+  CHECK(j["mean_log_likelihood"].is_number());
+  CHECK(j["bic"].is_number());
+  const PolicyDocument stored = MakeJsonPolicyStore({.path = dir / "p.json"})->Load();
+  CHECK(j["iterations"].get<int>() == stored.fit.summary.iterations);
+  CHECK(j["mean_log_likelihood"].get<double>() == stored.fit.summary.mean_log_likelihood);
+  CHECK(j["bic"].get<double>() == stored.fit.summary.bic);
+  CHECK(stored.fit.options.n_init == 2);
+  CHECK(stored.provenance.command ==
+        "bopt-gmm fit --demos qs/demos.csv --components 2 --out p.json --format json --n-init 2");
+}
+
+TEST_CASE("inspect prints weights, means and the stability line", "[integration][cli]") {
+  TempDir dir;
+  MakeDemos(dir);
+  REQUIRE(Run(dir, "fit --demos qs/demos.csv --components 3 --out p.json").exit_code == 0);
+  const Outcome text = Run(dir, "inspect --policy p.json");
+  REQUIRE(text.exit_code == 0);
+  CHECK(text.out.find("components: 3, state dimension: 3") != std::string::npos);
+  CHECK(text.out.find("\nstability: ") != std::string::npos);
+
+  const Outcome json = Run(dir, "inspect --policy p.json --format json");
+  REQUIRE(json.exit_code == 0);
+  const nlohmann::json j = nlohmann::json::parse(json.out);
+  CHECK(j["weights"].size() == 3);
+  CHECK(j["means"].size() == 3);
+  CHECK(j["means"][0].size() == 6);
+  REQUIRE(j["stability"]["components"].size() == 3);
+  const bool all = j["stability"]["all_negative_definite"].get<bool>();
+  CHECK(text.out.find(all ? "stability: stable" : "stability: not guaranteed") !=
+        std::string::npos);
+}
+
+TEST_CASE("help works for every command and no command is a usage error", "[integration][cli]") {
+  TempDir dir;
+  const Outcome top = Run(dir, "--help");
+  CHECK(top.exit_code == 0);
+  CHECK(top.out.find("usage: bopt-gmm <command>") != std::string::npos);
+  for (const char* command : {"fit", "predict", "inspect", "quickstart"}) {
+    INFO(command);
+    const Outcome help = Run(dir, std::string(command) + " --help");
+    CHECK(help.exit_code == 0);
+    CHECK(help.out.rfind("usage: bopt-gmm " + std::string(command), 0) == 0);
+    CHECK(help.out.find("--config") != std::string::npos);
+  }
+  const Outcome none = Run(dir, "");
+  CHECK(none.exit_code == 2);
+  const Outcome unknown = Run(dir, "frobnicate");
+  CHECK(unknown.exit_code == 2);
+  CHECK(unknown.err == "bopt-gmm: error: unknown command 'frobnicate' (see 'bopt-gmm --help')\n");
+  const Outcome version = Run(dir, "--version");
+  CHECK(version.exit_code == 0);
+  CHECK(version.out.rfind("bopt-gmm ", 0) == 0);
+}
+
+TEST_CASE("bad flags exit 2 with one line", "[integration][cli]") {
+  TempDir dir;
+  MakeDemos(dir);
+  const std::string fit = "fit --demos qs/demos.csv --out p.json ";
+  CheckFails(Run(dir, fit + "--components 3 --bogus"), 2, "fit", "unrecognised option '--bogus'");
+  CheckFails(Run(dir, "fit --demos qs/demos.csv --out p.json"), 2, "fit", "'--components' is required");
+  CheckFails(Run(dir, fit + "--components three"), 2, "fit", "('three') for option '--components' is invalid");
+  CheckFails(Run(dir, fit + "--components 0"), 2, "fit", "num_components");
+  CheckFails(Run(dir, fit + "--components 3 --seed -1"), 2, "fit", "--seed: '-1' is not an integer");
+  CheckFails(Run(dir, fit + "--components 3 --tol nan"), 2, "fit", "--tol");
+  CheckFails(Run(dir, fit + "--components 3 --format xml"), 2, "fit", "--format: 'xml' is not one of text, json");
+  CheckFails(Run(dir, fit + "--components 3 extra"), 2, "fit", "positional");
+  CheckFails(Run(dir, "inspect --policy"), 2, "inspect", "--policy");
+  CheckFails(Run(dir, "quickstart --demos 0"), 2, "quickstart", "num_demos must be >= 1");
+  CheckFails(Run(dir, "predict --policy p.json --input x.csv --log-level loud"), 2, "predict",
+             "--log-level");
+  CHECK_FALSE(std::filesystem::exists(dir / "p.json"));
+}
+
+TEST_CASE("bad input files exit 1 with one line naming file and position",
+          "[integration][cli]") {
+  TempDir dir;
+  MakeDemos(dir);
+  WriteText(dir / "bad.csv", "demo,t,x,y,z\n0,0,1,2,3\n0,0.1,1,oops,3\n");
+  CheckFails(Run(dir, "fit --demos bad.csv --components 2 --out p.json"), 1, "fit",
+             "bad.csv: line 3, column 4 (y): \"oops\" is not a finite number");
+  CHECK_FALSE(std::filesystem::exists(dir / "p.json"));
+  CheckFails(Run(dir, "fit --demos missing.csv --components 2 --out p.json"), 1, "fit",
+             "missing.csv: cannot open for reading: No such file or directory");
+  CheckFails(Run(dir, "inspect --policy none.json"), 1, "inspect", "none.json: cannot open");
+
+  REQUIRE(Run(dir, "fit --demos qs/demos.csv --components 2 --out p.json").exit_code == 0);
+  nlohmann::json j = nlohmann::json::parse(ReadText(dir / "p.json"));
+  j["covariances"][1][2][3] = "oops";
+  WriteText(dir / "broken.json", j.dump());
+  CheckFails(Run(dir, "inspect --policy broken.json"), 1, "inspect",
+             "broken.json: covariances[1][2][3]: expected a number, got a string");
+  WriteText(dir / "syntax.json", "{\n  \"format\": \"bopt-gmm-policy\",\n  oops\n}\n");
+  CheckFails(Run(dir, "predict --policy syntax.json --input x.csv"), 1, "predict",
+             "syntax.json: line 3, column 3: JSON syntax error");
+
+  WriteText(dir / "points.csv", "x,y,z\n1,2,3\n1,2\n");
+  CheckFails(Run(dir, "predict --policy p.json --input points.csv"), 1, "predict",
+             "points.csv: line 3, column 3 (z): missing field");
+  WriteText(dir / "flat.csv", "x,y\n1,2\n");
+  CheckFails(Run(dir, "predict --policy p.json --input flat.csv"), 1, "predict",
+             "flat.csv: line 1: the header has 2 columns, the policy's state has 3");
+  WriteText(dir / "file", "");
+  WriteText(dir / "good.csv", "x,y,z\n0.1,0.2,0.3\n");
+  CheckFails(Run(dir, "predict --policy p.json --input good.csv --output file/v.csv"), 1,
+             "predict", "file/v.csv: cannot write: creating a temporary file in 'file' failed: Not a directory");
+  CheckFails(Run(dir, "fit --demos qs/demos.csv --components 5000 --out p2.json"), 1, "fit",
+             "fewer than the 5000 components");
+}
+
+TEST_CASE("a config file supplies options and flags override it", "[integration][cli]") {
+  TempDir dir;
+  MakeDemos(dir);
+  WriteText(dir / "fit.cfg", "# a fit configuration\ndemos = qs/demos.csv\ncomponents = 3\nseed = 9\nout = from-config.json\n");
+  const Outcome from_file = Run(dir, "fit --config fit.cfg");
+  INFO(from_file.err);
+  REQUIRE(from_file.exit_code == 0);
+  const PolicyDocument a = MakeJsonPolicyStore({.path = dir / "from-config.json"})->Load();
+  CHECK(a.gmm.num_components() == 3);
+  CHECK(a.provenance.seed == 9);
+
+  const Outcome overridden = Run(dir, "fit --config fit.cfg --components 2 --out flags.json");
+  REQUIRE(overridden.exit_code == 0);
+  const PolicyDocument b = MakeJsonPolicyStore({.path = dir / "flags.json"})->Load();
+  CHECK(b.gmm.num_components() == 2);
+  CHECK(b.provenance.seed == 9);
+
+  WriteText(dir / "typo.cfg", "componets = 3\n");
+  CheckFails(Run(dir, "fit --config typo.cfg"), 2, "fit", "config file typo.cfg: ");
+  CheckFails(Run(dir, "fit --config absent.cfg"), 1, "fit", "absent.cfg: cannot open the config file");
+  WriteText(dir / "quick.cfg", "demos = 4\ncomponents = 2\nrollouts = 1\n");
+  const Outcome quick = Run(dir, "quickstart --config quick.cfg --out q");
+  REQUIRE(quick.exit_code == 0);
+  CHECK(MakeDemoCsvReader({.path = dir / "q" / "demos.csv"})->Load().size() == 4);
+  CHECK(quick.out.find("rollout 0:") != std::string::npos);
+  CHECK(quick.out.find("rollout 1:") == std::string::npos);
+}
+
+}  // namespace
+}  // namespace boptgmm
