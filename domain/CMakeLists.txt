@@ -9,6 +9,18 @@ add_library(boptgmm_domain
   src/stability.cc
   src/rollout.cc
   src/update_space.cc
+  src/optimizer/sobol.cc
+  src/optimizer/random_forest.cc
+  src/optimizer/acquisition.cc
+  src/optimizer/search_space.cc
+  src/optimizer/trial_history.cc
+  src/optimizer/acquisition_maximizer.cc
+  src/optimizer/recommendation.cc
+  src/optimizer/strategy.cc
+  src/optimizer/smac_strategy.cc
+  src/optimizer/random_strategy.cc
+  src/optimizer/optimizer.cc
+  src/optimizer/local_gp.cc
 )
 add_library(boptgmm::domain ALIAS boptgmm_domain)
 target_include_directories(boptgmm_domain PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
