@@ -4,6 +4,7 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstdint>
 #include <cstdlib>
 #include <cstring>
 #include <fstream>
@@ -65,18 +66,28 @@ struct Arguments {
   std::vector<int> components{3, 5, 7};
   std::vector<int> n_inits{1, 20};
   bool standardise_init = false;
+  bool exhaustive = EmOptions{}.restart_selection == RestartSelection::kExhaustive;
+  int race_iterations = EmOptions{}.race_iterations;
+  int race_survivors = EmOptions{}.race_survivors;
+  int seeds = 0;
   std::string data_file;
 };
 
 void PrintHelp() {
   std::cout << "usage: bopt-gmm-bench em [--repeats N] [--components K] [--n-init N]\n"
-               "                          [--standardise-init] [--write-data FILE]\n\n"
+               "                          [--standardise-init] [--write-data FILE]\n"
+               "                          [--exhaustive | --race] [--race-iterations N]\n"
+               "                          [--race-survivors N] [--seeds N]\n\n"
                "Fits a full-covariance GMM by EM to a fixed synthetic set of 10 converging\n"
                "3-D demonstrations x 200 samples (2000 x 6 rows [s, s_dot]) and prints the\n"
                "median and minimum time per fit, the mean log-likelihood and iterations.\n"
                "Defaults: K in {3, 5, 7}, n_init in {1, 20}, 10 repeats, reg_covar 1e-6,\n"
                "tol 1e-3, max_iter 100, k-means on raw coordinates (--standardise-init:\n"
-               "on standardised ones). --write-data writes the rows as CSV (no header).\n";
+               "on standardised ones). --write-data writes the rows as CSV (no header).\n"
+               "Restarts follow EmOptions' default selection unless --race / --exhaustive\n"
+               "(race burn-in and survivors: EmOptions defaults unless given). --seeds N\n"
+               "instead fits once per engine seed 0..N-1 and prints the median, mean and\n"
+               "minimum of the final mean log-likelihood (no timing).\n";
 }
 
 bool ParseInt(const char* text, int minimum, int* out) {
@@ -99,6 +110,10 @@ int Parse(int argc, char** argv, Arguments* args) {
       args->standardise_init = true;
       continue;
     }
+    if (flag == "--exhaustive" || flag == "--race") {
+      args->exhaustive = flag == "--exhaustive";
+      continue;
+    }
     if (i + 1 >= argc) {
       std::cerr << "bopt-gmm-bench em: " << flag << " needs a value\n";
       return 2;
@@ -113,6 +128,12 @@ int Parse(int argc, char** argv, Arguments* args) {
       args->components = {number};
     } else if (flag == "--n-init" && ParseInt(value, 1, &number)) {
       args->n_inits = {number};
+    } else if (flag == "--race-iterations" && ParseInt(value, 1, &number)) {
+      args->race_iterations = number;
+    } else if (flag == "--race-survivors" && ParseInt(value, 1, &number)) {
+      args->race_survivors = number;
+    } else if (flag == "--seeds" && ParseInt(value, 1, &number)) {
+      args->seeds = number;
     } else {
       std::cerr << "bopt-gmm-bench em: bad option or value: " << flag << " " << value << "\n";
       return 2;
@@ -155,8 +176,35 @@ int RunEm(int argc, char** argv) {
             << std::setw(7) << "iters" << "converged\n";
   for (const int k : args.components) {
     for (const int n_init : args.n_inits) {
-      const EmOptions options{
-          .num_components = k, .n_init = n_init, .standardise_init = args.standardise_init};
+      const EmOptions options{.num_components = k,
+                              .n_init = n_init,
+                              .standardise_init = args.standardise_init,
+                              .restart_selection = args.exhaustive
+                                                       ? RestartSelection::kExhaustive
+                                                       : RestartSelection::kRace,
+                              .race_iterations = args.race_iterations,
+                              .race_survivors = args.race_survivors};
+      if (args.seeds > 0) {
+        std::vector<double> logliks;
+        try {
+          for (int seed = 0; seed < args.seeds; ++seed) {
+            RandomEngine rng(static_cast<std::uint64_t>(seed));
+            logliks.push_back(FitGmm(rows, 3, options, rng).summary.mean_log_likelihood);
+          }
+        } catch (const Error& e) {
+          std::cerr << "bopt-gmm-bench em: K = " << k << ", n_init = " << n_init << ": "
+                    << e.what() << "\n";
+          return 1;
+        }
+        double sum = 0.0;
+        for (const double v : logliks) sum += v;
+        std::sort(logliks.begin(), logliks.end());
+        std::cout << "K " << k << " n_init " << n_init << " over " << args.seeds
+                  << " seeds: median " << std::setprecision(9) << logliks[logliks.size() / 2]
+                  << " mean " << sum / static_cast<double>(logliks.size()) << " min "
+                  << logliks.front() << "\n";
+        continue;
+      }
       std::vector<double> milliseconds;
       double loglik = 0.0;
       int iterations = 0;

@@ -39,6 +39,17 @@ bool EmOptions::IsValid(std::string* error) const {
     return fail("reg_covar must be finite and >= 0, got " + value.str());
   }
   if (n_init < 1) return fail("n_init must be >= 1, got " + std::to_string(n_init));
+  if (restart_selection != RestartSelection::kExhaustive &&
+      restart_selection != RestartSelection::kRace) {
+    return fail("restart_selection must be kExhaustive or kRace, got " +
+                std::to_string(static_cast<int>(restart_selection)));
+  }
+  if (race_iterations < 1) {
+    return fail("race_iterations must be >= 1, got " + std::to_string(race_iterations));
+  }
+  if (race_survivors < 1) {
+    return fail("race_survivors must be >= 1, got " + std::to_string(race_survivors));
+  }
   return true;
 }
 
@@ -300,10 +311,13 @@ struct Mixture {
   Eigen::VectorXd log_norms;                 // K, log w_k − ½(D log 2π + log det Σ_k)
 };
 
-// Outcome of one initialisation.
+// State of one initialisation: paused after some iterations (racing) or finished.
 struct RunOutcome {
+  int restart = 0;
   Mixture mixture;
-  bool converged = false;
+  Eigen::MatrixXd resp;  // responsibilities of the last E-step; kept only while paused
+  bool converged = false;  // tol met (one more iteration follows, as in scikit-learn)
+  bool finished = false;
   int iterations = 0;
   std::vector<double> trace;
 };
@@ -382,9 +396,11 @@ class EmRun {
     log_weights_.resize(k_);
   }
 
-  RunOutcome Run(RandomEngine& rng, int restart) {
+  // k-means start of `restart`, then EM up to iteration `limit` (or convergence).
+  RunOutcome Start(RandomEngine& rng, int restart, int limit) {
     restart_ = restart;
     RunOutcome outcome;
+    outcome.restart = restart;
 
     // k-means++ seeds, Lloyd refinement, then the first M-step from hard labels.
     SeedCentres(rng);
@@ -401,29 +417,50 @@ class EmRun {
     mixture_.means = (centres_.array().colwise() * scale_.array()).colwise() + offset_.array();
     MStep();
     Factorise(0);
+    outcome.trace.push_back(EStep(0));
+    Advance(outcome, limit);
+    return outcome;
+  }
 
+  // Resumes a paused initialisation up to iteration `limit`. The mixture and
+  // responsibilities are the whole state carried between iterations, so a
+  // resumed run is bit-identical to an uninterrupted one.
+  void Resume(RunOutcome& outcome, int limit) {
+    if (outcome.finished) return;
+    restart_ = outcome.restart;
+    mixture_ = outcome.mixture;
+    resp_ = outcome.resp;
+    Advance(outcome, limit);
+  }
+
+ private:
+  void Advance(RunOutcome& outcome, int limit) {
     // scikit-learn tests the change one iteration late, so the step that
     // meets tol is followed by one more; doing the same keeps the result at
     // least as good as scikit-learn's for the same start.
-    double previous = EStep(0);
-    outcome.trace.push_back(previous);
-    bool met = false;
-    for (int iteration = 1; iteration <= options_.max_iter; ++iteration) {
+    while (!outcome.finished && outcome.iterations < limit) {
+      const int iteration = outcome.iterations + 1;
+      const double previous = outcome.trace.back();
       MStep();
       Factorise(iteration);
       const double current = EStep(iteration);
       outcome.trace.push_back(current);
       outcome.iterations = iteration;
-      if (met) break;
-      met = std::abs(current - previous) < options_.tol;
-      previous = current;
+      if (outcome.converged) {
+        outcome.finished = true;
+      } else {
+        outcome.converged = std::abs(current - previous) < options_.tol;
+        outcome.finished = iteration >= options_.max_iter;
+      }
     }
-    outcome.converged = met;
     outcome.mixture = mixture_;
-    return outcome;
+    if (outcome.finished) {
+      outcome.resp.resize(0, 0);
+    } else {
+      outcome.resp = resp_;
+    }
   }
 
- private:
   // Greedy k-means++ (Arthur & Vassilvitskii, with scikit-learn's
   // 2 + ⌊ln K⌋ candidates per centre): each new centre is drawn with
   // probability proportional to the squared distance to the nearest chosen
@@ -744,17 +781,46 @@ EmResult FitGmm(const Eigen::MatrixXd& samples, int state_dim, const EmOptions& 
   // only on (engine state, r), never on the order restarts are run in.
   const std::uint64_t base_seed = rng();
   EmRun run(samples, options);
-  RunOutcome best;
-  int best_init = -1;
+  std::vector<RunOutcome> runs;
+  runs.reserve(static_cast<std::size_t>(options.n_init));
+  // Racing pauses every restart even when all survive (same result, and it
+  // keeps that path exercised); a single restart has nothing to race.
+  const bool race = options.restart_selection == RestartSelection::kRace && options.n_init > 1;
+  const int burn_in = race ? std::min(options.race_iterations, options.max_iter) : options.max_iter;
   for (int r = 0; r < options.n_init; ++r) {
     RandomEngine stream(DeriveSeed(base_seed, static_cast<std::uint64_t>(r)));
-    RunOutcome outcome = run.Run(stream, r);
+    runs.push_back(run.Start(stream, r, burn_in));
+  }
+  if (race) {
+    // Rank by the log-likelihood after the burn-in; stable, so ties keep the
+    // earlier restart. Only the leaders run on; a restart that already
+    // finished during the burn-in competes with its final value anyway.
+    std::vector<int> order(runs.size());
+    std::iota(order.begin(), order.end(), 0);
+    std::stable_sort(order.begin(), order.end(), [&runs](int a, int b) {
+      return runs[static_cast<std::size_t>(a)].trace.back() >
+             runs[static_cast<std::size_t>(b)].trace.back();
+    });
+    for (std::size_t rank = 0; rank < order.size(); ++rank) {
+      RunOutcome& outcome = runs[static_cast<std::size_t>(order[rank])];
+      if (rank < static_cast<std::size_t>(options.race_survivors)) {
+        run.Resume(outcome, options.max_iter);
+      } else if (!outcome.finished) {
+        outcome.trace.clear();  // eliminated
+      }
+    }
+  }
+  int best_init = -1;
+  for (int r = 0; r < options.n_init; ++r) {
+    const RunOutcome& outcome = runs[static_cast<std::size_t>(r)];
+    if (outcome.trace.empty()) continue;
     // Strictly better only: ties keep the earliest restart.
-    if (best_init < 0 || outcome.trace.back() > best.trace.back()) {
-      best = std::move(outcome);
+    if (best_init < 0 ||
+        outcome.trace.back() > runs[static_cast<std::size_t>(best_init)].trace.back()) {
       best_init = r;
     }
   }
+  RunOutcome& best = runs[static_cast<std::size_t>(best_init)];
 
   const Mixture& m = best.mixture;
   const int k_count = options.num_components;

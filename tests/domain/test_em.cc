@@ -86,6 +86,13 @@ TEST_CASE("EmOptions::IsValid rejects each bad field", "[domain][em]") {
   rejects(EmOptions{.reg_covar = -1e-9}, "reg_covar");
   rejects(EmOptions{.reg_covar = std::numeric_limits<double>::infinity()}, "reg_covar");
   rejects(EmOptions{.n_init = 0}, "n_init");
+  rejects(EmOptions{.restart_selection = static_cast<RestartSelection>(7)}, "restart_selection");
+  rejects(EmOptions{.race_iterations = 0}, "race_iterations");
+  rejects(EmOptions{.race_survivors = 0}, "race_survivors");
+  rejects(EmOptions{.race_survivors = -3}, "race_survivors");
+  CHECK(EmOptions{.n_init = 20, .restart_selection = RestartSelection::kRace,
+                  .race_iterations = 1, .race_survivors = 1}
+            .IsValid(nullptr));
 }
 
 TEST_CASE("FitGmm validates its inputs", "[domain][em]") {
@@ -356,6 +363,79 @@ TEST_CASE("n_init restarts keep the best log-likelihood and use one engine draw"
   reference.discard(1);
   CHECK(single_engine == reference);
   CHECK(multi_engine == reference);
+}
+
+// Largest absolute difference between two Gmms with components in the same order.
+double GmmDistance(const Gmm& a, const Gmm& b) {
+  double distance = (a.weights() - b.weights()).cwiseAbs().maxCoeff();
+  for (std::size_t k = 0; k < a.means().size(); ++k) {
+    distance = std::max(distance, (a.means()[k] - b.means()[k]).cwiseAbs().maxCoeff());
+    distance =
+        std::max(distance, (a.covariances()[k] - b.covariances()[k]).cwiseAbs().maxCoeff());
+  }
+  return distance;
+}
+
+TEST_CASE("racing restarts with every restart surviving equals exhaustive bit for bit",
+          "[domain][em]") {
+  const Eigen::MatrixXd rows = SpiralRows(6, 80, 21);
+  for (const int survivors : {4, 9}) {
+    RandomEngine exhaustive_engine(5);
+    RandomEngine race_engine(5);
+    const EmResult exhaustive = FitGmm(
+        rows, 3,
+        EmOptions{.num_components = 5, .n_init = 4,
+                  .restart_selection = RestartSelection::kExhaustive},
+        exhaustive_engine);
+    const EmResult race = FitGmm(rows, 3,
+                                 EmOptions{.num_components = 5,
+                                           .n_init = 4,
+                                           .restart_selection = RestartSelection::kRace,
+                                           .race_iterations = 3,
+                                           .race_survivors = survivors},
+                                 race_engine);
+    INFO("survivors " << survivors);
+    CHECK(race.gmm == exhaustive.gmm);
+    CHECK(race.summary.log_likelihood_trace == exhaustive.summary.log_likelihood_trace);
+    CHECK(race.summary.best_init == exhaustive.summary.best_init);
+    CHECK(race.summary.iterations == exhaustive.summary.iterations);
+    CHECK(race.summary.iterations > 3);  // the winner was paused and resumed
+    CHECK(race_engine == exhaustive_engine);
+  }
+}
+
+TEST_CASE("racing finds the same optimum and winner when every restart reaches it",
+          "[domain][em]") {
+  // Three blobs 100 standard deviations apart: every k-means++ start finds
+  // them, responsibilities are exactly 0 or 1, so all restarts end on the same
+  // fit (up to the order of components) with equal log-likelihoods.
+  RandomEngine data_rng(3);
+  Eigen::MatrixXd rows(300, 2);
+  const double centres[3][2] = {{0.0, 0.0}, {100.0, 0.0}, {0.0, 100.0}};
+  for (int r = 0; r < 300; ++r) {
+    for (int c = 0; c < 2; ++c) rows(r, c) = centres[r % 3][c] + StandardNormal(data_rng);
+  }
+  RandomEngine exhaustive_engine(11);
+  RandomEngine race_engine(11);
+  const EmResult exhaustive = FitGmm(
+      rows, 1,
+      EmOptions{.num_components = 3, .n_init = 8,
+                .restart_selection = RestartSelection::kExhaustive},
+      exhaustive_engine);
+  const EmResult race = FitGmm(rows, 1,
+                               EmOptions{.num_components = 3,
+                                         .n_init = 8,
+                                         .restart_selection = RestartSelection::kRace,
+                                         .race_iterations = 1,
+                                         .race_survivors = 2},
+                               race_engine);
+  CHECK(race.summary.best_init == exhaustive.summary.best_init);
+  CHECK(GmmDistance(race.gmm, exhaustive.gmm) <= 1e-9);
+  CHECK(race.summary.mean_log_likelihood ==
+        Approx(exhaustive.summary.mean_log_likelihood).margin(1e-12));
+  CHECK(race.summary.converged);
+  for (int k = 0; k < 3; ++k) CHECK(race.gmm.weights()(k) == Approx(1.0 / 3.0).margin(1e-12));
+  CHECK(race_engine == exhaustive_engine);
 }
 
 }  // namespace

@@ -12,6 +12,18 @@
 
 namespace boptgmm {
 
+/// How FitGmm spends its work across n_init restarts.
+enum class RestartSelection {
+  /// Every restart runs EM to convergence; the best final log-likelihood
+  /// wins (scikit-learn's behaviour).
+  kExhaustive,
+  /// Every restart runs `race_iterations` EM iterations; only the
+  /// `race_survivors` best by log-likelihood at that point run on to
+  /// convergence. Trades a small risk of dropping a restart that starts
+  /// slowly but ends best for far less work when n_init is large.
+  kRace,
+};
+
 /// Settings for FitGmm; defaults follow scikit-learn's GaussianMixture.
 struct EmOptions {
   /// K, the number of components (>= 1).
@@ -32,6 +44,19 @@ struct EmOptions {
   /// to reg_covar). Off by default, as in scikit-learn: on demonstration data
   /// neither choice is better for every K.
   bool standardise_init = false;
+  /// kRace: burn-in of all restarts, then only the leaders converge (see
+  /// RestartSelection). Both choices give bit-identical results when
+  /// n_init <= race_survivors. Exhaustive by default: on demonstration data
+  /// the log-likelihood after a short burn-in does not predict the final one
+  /// well (K = 7: the best optimum is reached late), so racing lost ~0.03 in
+  /// median mean log-likelihood there, for 2–3× less time at n_init = 20.
+  RestartSelection restart_selection = RestartSelection::kExhaustive;
+  /// EM iterations every restart runs before the race is decided (>= 1).
+  int race_iterations = 6;
+  /// Restarts that run on to convergence after the burn-in (>= 1). A restart
+  /// that already finished during the burn-in competes with its final value
+  /// whatever its rank. Ties in rank keep the earlier restart.
+  int race_survivors = 3;
 
   /// True when every field is in range; otherwise writes why into *error.
   bool IsValid(std::string* error) const;
@@ -52,7 +77,8 @@ struct EmSummary {
   double bic = 0.0;
   /// −2·N·mean_log_likelihood + 2p.
   double aic = 0.0;
-  /// Index of the initialisation that won.
+  /// Index of the initialisation that won (its seed is DeriveSeed(base, index)
+  /// whatever the restart selection).
   int best_init = 0;
   /// Mean log-likelihood of the winning initialisation: entry 0 for the model
   /// from the k-means labels, entry i after EM iteration i (so
