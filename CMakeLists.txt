@@ -24,6 +24,8 @@ find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
 find_package(nlohmann_json 3.10 REQUIRED)
 
 add_subdirectory(domain)
+# Support code for tests and benchmarks (the allocation counter).
+add_subdirectory(tests/support)
 add_subdirectory(application)
 add_subdirectory(infrastructure)
 add_subdirectory(adapters)

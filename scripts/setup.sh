@@ -13,6 +13,8 @@ build_dir=${BUILD_DIR:-$repo/build}
 #   domain                    libeigen3-dev libboost-dev (header-only maths/random)
 #   composition               libboost-program-options-dev libboost-graph-dev
 #   adapters/files            nlohmann-json3-dev
+  libmujoco-dev libqhull-dev
+#   adapters/mujoco           libmujoco-dev libqhull-dev (mujoco's CMake config needs qhull)
 #   tests                     catch2
 packages=(
   build-essential cmake

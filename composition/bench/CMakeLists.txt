@@ -1,0 +1,15 @@
+# bopt-gmm-bench: benchmark programs (not tests). Figures go to docs/performance.md.
+add_executable(bopt-gmm-bench
+  bench_main.cc
+  bench_gmr.cc
+  bench_em.cc
+  bench_optimizer.cc
+  test_functions.cc
+  bench_surrogate.cc
+  bench_simulation.cc
+  bench_calibrate.cc
+)
+# The allocation counter proves the timed GMR loops allocate nothing.
+target_link_libraries(bopt-gmm-bench PRIVATE boptgmm::domain boptgmm_allocation_counter)
+boptgmm_layer_options(bopt-gmm-bench)
+target_link_libraries(bopt-gmm-bench PRIVATE boptgmm::adapter_mujoco boptgmm::infrastructure)

@@ -1,0 +1,87 @@
+// bopt-gmm demos: scripted demonstrations of a simulated task -> demo CSV.
+
+#include <iostream>
+#include <string>
+
+#include "boptgmm/adapters/mujoco/episode_csv.h"
+#include "boptgmm/adapters/mujoco/mujoco_tasks.h"
+#include "boptgmm/application/episodes.h"
+#include "cli.h"
+#include "simulation_commands.h"
+
+namespace boptgmm::cli {
+namespace {
+
+const CommandInfo kInfo{
+    .name = "demos",
+    .synopsis = "--task T --count N --seed S --out FILE [options]",
+    .summary =
+        "Records N successful demonstrations of a simulated task (hatch, drawer, door) by a\n"
+        "scripted teleoperator (waypoints, human-like jitter and timing, 30 Hz). Writes the\n"
+        "demo CSV: demo,t,x,y,z (end effector in the object frame, m), vx,vy,vz (commanded\n"
+        "velocity, m/s), then fx,fy,fz,tx,ty,tz (wrist wrench, world axes) and joint,aux\n"
+        "(object joints). Episode i uses seed DeriveSeed(S, i); failed episodes are skipped.",
+};
+
+po::options_description Options() {
+  po::options_description options("Options");
+  options.add_options()
+      ("task", po::value<std::string>()->value_name("T")->required(), "hatch, drawer or door")
+      ("count", po::value<int>()->value_name("N")->default_value(10), "demonstrations to record")
+      ("seed", po::value<std::string>()->value_name("S")->default_value("0"), "run seed")
+      ("out", po::value<std::string>()->value_name("FILE")->required(), "demo CSV to write")
+      ("model", po::value<std::string>()->value_name("FILE"),
+       "MJCF model to load instead of the shipped one");
+  return options;
+}
+
+}  // namespace
+
+int RunDemos(int argc, char** argv) {
+  return RunGuarded(kInfo.name, [&] {
+    const Invocation in = Parse(kInfo, Options(), argc, argv);
+    if (in.help_printed) return kExitSuccess;
+    Logger log(std::cerr, in.log_level);
+    const int count = Get<int>(in, "count");
+    if (count < 1) throw UsageError("--count must be >= 1, got " + std::to_string(count));
+    const std::uint64_t seed = ParseSeed(Get<std::string>(in, "seed"), "--seed");
+
+    MujocoEnvironmentConfig config;
+    try {
+      config.task = DefaultTaskParameters(Get<std::string>(in, "task"));
+    } catch (const InvalidArgument& e) {
+      throw UsageError(std::string("--task: ") + e.what());
+    }
+    if (in.values.count("model")) config.model_path = Get<std::string>(in, "model");
+    const auto factory = MakeMujocoEnvironmentFactory(config);
+    const auto environment = factory->Create();
+    const auto demonstrator = MakeScriptedDemonstrator(config.task);
+
+    // Up to 3·N attempts, so a rare failed demonstration does not end the run.
+    std::vector<EpisodeOutcome> recorded;
+    int attempts = 0;
+    for (; attempts < 3 * count && static_cast<int>(recorded.size()) < count; ++attempts) {
+      EpisodeOutcome outcome = RunEpisode(*environment, *demonstrator,
+                                          DeriveSeed(seed, static_cast<std::uint64_t>(attempts)),
+                                          {.record_trajectory = true});
+      if (outcome.success()) {
+        recorded.push_back(std::move(outcome));
+      } else {
+        log.Warning("demonstration attempt " + std::to_string(attempts) + " ended with " +
+                    std::string(ToString(outcome.reason)) + "; skipped");
+      }
+    }
+    if (static_cast<int>(recorded.size()) < count) {
+      throw ExternalError("only " + std::to_string(recorded.size()) + " of " +
+                          std::to_string(count) + " demonstrations succeeded in " +
+                          std::to_string(attempts) + " attempts");
+    }
+    const std::string out = Get<std::string>(in, "out");
+    WriteDemonstrationCsv(out, recorded);
+    log.Info("wrote " + std::to_string(count) + " " + config.task.name + " demonstrations (" +
+             std::to_string(attempts) + " attempts) to " + out);
+    return kExitSuccess;
+  });
+}
+
+}  // namespace boptgmm::cli

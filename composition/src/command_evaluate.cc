@@ -1,0 +1,106 @@
+// bopt-gmm evaluate: a policy's success rate on a simulated task.
+
+#include <iostream>
+#include <string>
+
+#include "boptgmm/adapters/files/policy_json.h"
+#include "boptgmm/adapters/mujoco/episode_csv.h"
+#include "boptgmm/adapters/mujoco/mujoco_tasks.h"
+#include "boptgmm/application/episodes.h"
+#include "cli.h"
+#include "simulation_commands.h"
+
+namespace boptgmm::cli {
+namespace {
+
+const CommandInfo kInfo{
+    .name = "evaluate",
+    .synopsis = "--task T --policy FILE [--episodes N] [--seed S] [--threads M] [options]",
+    .summary =
+        "Runs the policy (GMR in the object frame) on N randomised episodes of a simulated\n"
+        "task (hatch, drawer, door) and prints the success rate with a Wilson 95 % interval,\n"
+        "the mean episode length and the end reasons. Episode i uses seed DeriveSeed(S, i), so\n"
+        "the result is the same for every thread count.",
+};
+
+po::options_description Options() {
+  po::options_description options("Options");
+  options.add_options()
+      ("task", po::value<std::string>()->value_name("T")->required(), "hatch, drawer or door")
+      ("policy", po::value<std::string>()->value_name("FILE")->required(), "policy JSON")
+      ("episodes", po::value<int>()->value_name("N")->default_value(200), "episodes to run")
+      ("seed", po::value<std::string>()->value_name("S")->default_value("0"), "run seed")
+      ("threads", po::value<int>()->value_name("M")->default_value(1),
+       "worker threads (0: one per core)")
+      ("trajectories", po::value<std::string>()->value_name("FILE"),
+       "CSV to record every step of every episode")
+      ("model", po::value<std::string>()->value_name("FILE"),
+       "MJCF model to load instead of the shipped one")
+      ("format", po::value<std::string>()->value_name("FMT")->default_value("text"),
+       "text or json");
+  return options;
+}
+
+}  // namespace
+
+int RunEvaluate(int argc, char** argv) {
+  return RunGuarded(kInfo.name, [&] {
+    const Invocation in = Parse(kInfo, Options(), argc, argv);
+    if (in.help_printed) return kExitSuccess;
+    Logger log(std::cerr, in.log_level);
+    const int episodes = Get<int>(in, "episodes");
+    if (episodes < 1) throw UsageError("--episodes must be >= 1, got " + std::to_string(episodes));
+    const int threads = Get<int>(in, "threads");
+    if (threads < 0) throw UsageError("--threads must be >= 0, got " + std::to_string(threads));
+    const std::uint64_t seed = ParseSeed(Get<std::string>(in, "seed"), "--seed");
+    const bool json = IsJsonFormat(Get<std::string>(in, "format"));
+
+    MujocoEnvironmentConfig config;
+    try {
+      config.task = DefaultTaskParameters(Get<std::string>(in, "task"));
+    } catch (const InvalidArgument& e) {
+      throw UsageError(std::string("--task: ") + e.what());
+    }
+    if (in.values.count("model")) config.model_path = Get<std::string>(in, "model");
+    const auto store = MakeJsonPolicyStore({.path = Get<std::string>(in, "policy")});
+    const GmrPolicy policy(store->Load().gmm);
+    const auto factory = MakeMujocoEnvironmentFactory(config);
+    ThreadPoolExecutor executor(threads);
+
+    const bool record = in.values.count("trajectories") > 0;
+    const EvaluationSummary summary = EvaluatePolicy(
+        policy, *factory, EpisodeSeeds(seed, episodes), executor, {.record_trajectory = record});
+    if (record) WriteTrajectoryCsv(Get<std::string>(in, "trajectories"), summary.outcomes);
+    if (summary.simulation_errors > 0) {
+      log.Warning(std::to_string(summary.simulation_errors) +
+                  " episode(s) ended with a simulation error (not a policy failure); first: " +
+                  [&] {
+                    for (const EpisodeOutcome& o : summary.outcomes) {
+                      if (!o.message.empty()) return o.message;
+                    }
+                    return std::string("?");
+                  }());
+    }
+
+    if (json) {
+      JsonOut out;
+      out.BeginObject()
+          .Key("task").String(config.task.name)
+          .Key("episodes").Integer(summary.episodes)
+          .Key("successes").Integer(summary.successes)
+          .Key("success_rate").Number(summary.success_rate)
+          .Key("ci_low").Number(summary.interval.low)
+          .Key("ci_high").Number(summary.interval.high)
+          .Key("mean_steps").Number(summary.mean_steps)
+          .Key("reasons").BeginObject();
+      for (const auto& [name, n] : summary.reasons) out.Key(name).Integer(n);
+      out.EndObject().EndObject();
+      std::cout << out.str() << "\n";
+    } else {
+      std::cout << config.task.name << ": " << summary.Report() << "\n";
+    }
+    return kExitSuccess;
+  });
+}
+
+}  // namespace boptgmm::cli

@@ -1,0 +1,7 @@
+# Suites of the integration layer.
+boptgmm_add_test(test_integration_cli SOURCES test_cli.cc
+  LIBS boptgmm::adapter_files boptgmm::domain nlohmann_json::nlohmann_json)
+add_dependencies(test_integration_cli bopt-gmm)
+boptgmm_add_test(test_integration_simulation SOURCES test_simulation_cli.cc
+  LIBS nlohmann_json::nlohmann_json)
+add_dependencies(test_integration_simulation bopt-gmm)
