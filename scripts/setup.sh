@@ -13,14 +13,15 @@ build_dir=${BUILD_DIR:-$repo/build}
 #   domain                    libeigen3-dev libboost-dev (header-only maths/random)
 #   composition               libboost-program-options-dev libboost-graph-dev
 #   adapters/files            nlohmann-json3-dev
-  libmujoco-dev libqhull-dev
-#   adapters/mujoco           libmujoco-dev libqhull-dev (mujoco's CMake config needs qhull)
+#   adapters/mujoco           libmujoco-dev, plus libqhull-dev and libgl-dev, which
+#                             mujoco's CMake config requires (qhull headers, OpenGL)
 #   tests                     catch2
 packages=(
   build-essential cmake
   libeigen3-dev libboost-dev
   libboost-program-options-dev libboost-graph-dev
   nlohmann-json3-dev
+  libmujoco-dev libqhull-dev libgl-dev
   catch2
 )
 
