@@ -2,11 +2,12 @@
 
 # boptgmm_layer_options(<target>): the project's warning flags.
 function(boptgmm_layer_options target)
-  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor)
+  # -Wno-restrict: GCC 12 reports false positives inside libstdc++'s string
+  # concatenation at -O3 (GCC bug 105329); the warning is noise there.
+  target_compile_options(${target} PRIVATE -Wall -Wextra -Wpedantic -Wshadow -Wnon-virtual-dtor
+                                           -Wno-restrict)
   if(BOPTGMM_WERROR)
-    # GCC 12 reports false -Wrestrict positives inside libstdc++'s string
-    # concatenation at -O3 (GCC bug 105329); keep them as warnings.
-    target_compile_options(${target} PRIVATE -Werror -Wno-error=restrict)
+    target_compile_options(${target} PRIVATE -Werror)
   endif()
 endfunction()
 
