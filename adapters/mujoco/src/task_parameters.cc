@@ -68,13 +68,12 @@ bool MujocoControllerParameters::IsValid(std::string* error) const {
 std::vector<std::string> MujocoTaskNames() { return {"hatch", "drawer", "door"}; }
 
 MujocoTaskParameters DefaultTaskParameters(std::string_view task_name) {
-  MujocoTaskParameters p;
+  MujocoTaskParameters p;  // progress_unit stays "m" except for the door
   if (task_name == "hatch") {
     // Ranges of the reference implementation (REFERENCE.md §2).
     p.name = "hatch";
     p.model_file = "hatch.xml";
     p.success_threshold = 0.15;
-    p.progress_unit = "m";
     p.object_x = {0.30, 0.35};
     p.object_y = {-0.10, 0.10};
     p.object_z = 0.20;
@@ -89,7 +88,6 @@ MujocoTaskParameters DefaultTaskParameters(std::string_view task_name) {
     p.name = "drawer";
     p.model_file = "drawer.xml";
     p.success_threshold = 0.18;
-    p.progress_unit = "m";
     p.object_x = {0.50, 0.55};
     p.object_y = {-0.10, 0.10};
     p.object_z = 0.20;
