@@ -2,8 +2,6 @@
 // codes, messages and files, and that predict's output equals in-process GMR
 // evaluation of the stored policy bit for bit.
 
-#include <sys/wait.h>
-
 #include <charconv>
 #include <cstdlib>
 #include <cstring>
@@ -14,6 +12,7 @@
 #include <nlohmann/json.hpp>
 
 #include "adapters/temp_dir.h"
+#include "integration/run_cli.h"
 #include "boptgmm/adapters/files/demo_csv.h"
 #include "boptgmm/adapters/files/policy_json.h"
 #include "boptgmm/domain/gmr.h"
@@ -25,44 +24,11 @@ using testing::ReadText;
 using testing::TempDir;
 using testing::WriteText;
 
-const std::string kBinary = std::string(BOPTGMM_BINARY_DIR) + "/bin/bopt-gmm";
+using testing::CheckFails;
+using testing::CountLines;
+using Outcome = testing::CliOutcome;
 
-struct Outcome {
-  int exit_code = -1;
-  std::string out;
-  std::string err;
-};
-
-// Runs `bopt-gmm <args>` with the temp dir as working directory.
-Outcome Run(const TempDir& dir, const std::string& args) {
-  const std::string out_file = (dir / ".stdout").string();
-  const std::string err_file = (dir / ".stderr").string();
-  const std::string command = "cd '" + dir.path().string() + "' && '" + kBinary + "' " + args +
-                              " > '" + out_file + "' 2> '" + err_file + "' < /dev/null";
-  const int status = std::system(command.c_str());
-  Outcome outcome;
-  outcome.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
-  outcome.out = ReadText(out_file);
-  outcome.err = ReadText(err_file);
-  std::filesystem::remove(out_file);
-  std::filesystem::remove(err_file);
-  return outcome;
-}
-
-int CountLines(const std::string& text) {
-  return static_cast<int>(std::count(text.begin(), text.end(), '\n'));
-}
-
-// A failure: the exit code, and exactly one stderr line with the command's
-// prefix containing `part`.
-void CheckFails(const Outcome& outcome, int code, const std::string& command,
-                const std::string& part) {
-  INFO("stderr: " << outcome.err);
-  CHECK(outcome.exit_code == code);
-  CHECK(CountLines(outcome.err) == 1);
-  CHECK(outcome.err.rfind("bopt-gmm " + command + ": error: ", 0) == 0);
-  CHECK(outcome.err.find(part) != std::string::npos);
-}
+Outcome Run(const TempDir& dir, const std::string& args) { return testing::RunCli(dir, args); }
 
 Eigen::MatrixXd ParseCsvBody(const std::string& text, std::string* header) {
   std::istringstream in(text);
