@@ -45,9 +45,15 @@ void InstallHandlers() {
 const char* LastErrorMessage() { return t_error_message; }
 const char* LastWarningMessage() { return t_warning_message; }
 
-// Each guard keeps only trivially destructible locals between setjmp and the
-// possible longjmp, and restores the previous jump target on both paths.
-bool GuardedStep(const mjModel* model, mjData* data) noexcept {
+namespace {
+
+// Runs `call` with this thread's MuJoCo error handler jumping back here.
+// setjmp sits in this frame, which stays alive for the whole call. Only
+// trivially destructible state may live between setjmp and a longjmp, and the
+// previous jump target is restored on both paths (guards may nest). Returns
+// false when MuJoCo reported an error.
+template <typename Call>
+bool RunGuarded(Call&& call) noexcept {
   std::jmp_buf here;
   std::jmp_buf* const previous = t_error_jump;
   if (setjmp(here) != 0) {
@@ -55,47 +61,28 @@ bool GuardedStep(const mjModel* model, mjData* data) noexcept {
     return false;
   }
   t_error_jump = &here;
-  mj_step(model, data);
+  call();
   t_error_jump = previous;
   return true;
+}
+
+}  // namespace
+
+bool GuardedStep(const mjModel* model, mjData* data) noexcept {
+  return RunGuarded([&] { mj_step(model, data); });
 }
 
 bool GuardedForward(const mjModel* model, mjData* data) noexcept {
-  std::jmp_buf here;
-  std::jmp_buf* const previous = t_error_jump;
-  if (setjmp(here) != 0) {
-    t_error_jump = previous;
-    return false;
-  }
-  t_error_jump = &here;
-  mj_forward(model, data);
-  t_error_jump = previous;
-  return true;
+  return RunGuarded([&] { mj_forward(model, data); });
 }
 
 bool GuardedReset(const mjModel* model, mjData* data) noexcept {
-  std::jmp_buf here;
-  std::jmp_buf* const previous = t_error_jump;
-  if (setjmp(here) != 0) {
-    t_error_jump = previous;
-    return false;
-  }
-  t_error_jump = &here;
-  mj_resetData(model, data);
-  t_error_jump = previous;
-  return true;
+  return RunGuarded([&] { mj_resetData(model, data); });
 }
 
 mjData* GuardedMakeData(const mjModel* model) noexcept {
-  std::jmp_buf here;
-  std::jmp_buf* const previous = t_error_jump;
-  if (setjmp(here) != 0) {
-    t_error_jump = previous;
-    return nullptr;
-  }
-  t_error_jump = &here;
-  mjData* const data = mj_makeData(model);
-  t_error_jump = previous;
+  mjData* data = nullptr;
+  if (!RunGuarded([&] { data = mj_makeData(model); })) return nullptr;
   return data;
 }
 
