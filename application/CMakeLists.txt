@@ -1,6 +1,9 @@
 # Use-cases and the ports they drive. Speaks domain types only; no vendor headers.
 add_library(boptgmm_application
   src/ports.cc
+  src/run_ports.cc
+  src/optimize_settings.cc
+  src/optimize_run.cc
   src/fit_policy.cc
   src/episodes.cc
   src/inspect_policy.cc

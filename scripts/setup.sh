@@ -15,6 +15,7 @@ build_dir=${BUILD_DIR:-$repo/build}
 #   adapters/files            nlohmann-json3-dev
 #   adapters/mujoco           libmujoco-dev, plus libqhull-dev and libgl-dev, which
 #                             mujoco's CMake config requires (qhull headers, OpenGL)
+#   adapters/sqlite           libsqlite3-dev
 #   tests                     catch2
 packages=(
   build-essential cmake
@@ -22,6 +23,7 @@ packages=(
   libboost-program-options-dev libboost-graph-dev
   nlohmann-json3-dev
   libmujoco-dev libqhull-dev libgl-dev
+  libsqlite3-dev
   catch2
 )
 

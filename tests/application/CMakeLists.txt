@@ -1,3 +1,4 @@
 # Suites of the application layer.
 boptgmm_add_test(test_application_episodes SOURCES test_episodes.cc LIBS boptgmm::application boptgmm::infrastructure)
 boptgmm_add_test(test_application SOURCES test_use_cases.cc LIBS boptgmm::application)
+boptgmm_add_test(test_application_optimize SOURCES test_optimize_run.cc LIBS boptgmm::application boptgmm::infrastructure)

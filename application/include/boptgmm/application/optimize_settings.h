@@ -1,0 +1,100 @@
+#pragma once
+/// @file
+/// The settings of an optimisation run and their canonical stored form.
+
+#include <cstdint>
+#include <optional>
+#include <string>
+
+#include "boptgmm/application/ports/trial_store.h"
+#include "boptgmm/domain/demonstration.h"
+#include "boptgmm/domain/em.h"
+#include "boptgmm/domain/optimizer/optimizer.h"
+#include "boptgmm/domain/update_space.h"
+
+namespace boptgmm {
+
+/// How a run improves its policy.
+enum class OptimizationMethod {
+  /// Bayesian optimisation over an update space of the base GMM (the paper's
+  /// method).
+  kBayesian,
+  /// The paper's naive baseline: after each batch of episodes, refit the GMM
+  /// by EM on the demonstrations plus every successful rollout so far.
+  kOnlineGmm,
+};
+
+/// "bopt" or "online-gmm".
+const char* ToString(OptimizationMethod method);
+/// The inverse of ToString. @throws InvalidArgument for any other text.
+OptimizationMethod OptimizationMethodFromString(const std::string& text);
+
+/// Everything that determines what an optimisation run does. Together with
+/// the base policy (and, for kOnlineGmm, the demonstrations) and the task,
+/// these settings make a simulated run bit-reproducible.
+struct OptimizeSettings {
+  OptimizationMethod method = OptimizationMethod::kBayesian;
+  /// The task's name, as recorded (the caller provides its environments).
+  std::string task = "drawer";
+  /// The update space of kBayesian. Default: means+eig on the cross block,
+  /// the best single choice over the three tasks in docs/tasks.md.
+  UpdateSpaceOptions update = DefaultUpdateSpace();
+  /// The optimiser's strategy (kBayesian).
+  StrategyKind strategy = StrategyKind::kSmac;
+  /// Training-episode budget: trials run while another whole trial fits.
+  int training_episodes = 500;
+  /// Episodes per trial (j); the trial's cost is 1 − successes / j.
+  int episodes_per_trial = 8;
+  /// Episodes of each deep evaluation (held-out seeds, same for every one).
+  int deep_eval_episodes = 50;
+  /// Stop once a deep-evaluated incumbent reaches this success rate.
+  std::optional<double> target_success;
+  /// kOnlineGmm: deep-evaluate the current model after every this many
+  /// batches (and after the last).
+  int online_eval_interval = 5;
+  /// kOnlineGmm: the EM settings of every refit, and how rollouts become
+  /// training rows.
+  EmOptions refit_em;
+  TrainingRowOptions refit_rows;
+  /// The run seed: training episodes, held-out episodes, the optimiser and
+  /// refits each draw from their own stream derived from it.
+  std::uint64_t seed = 0;
+
+  static UpdateSpaceOptions DefaultUpdateSpace();
+
+  /// Trials the budget allows: training_episodes / episodes_per_trial.
+  int max_trials() const { return training_episodes / episodes_per_trial; }
+
+  /// True when every field is in range; otherwise false with a message
+  /// naming the field and value in *error.
+  bool IsValid(std::string* error) const;
+};
+
+/// The canonical configuration of `settings`, followed by `extra` entries
+/// the caller records (e.g. where the base policy came from). Keys of
+/// `extra` must not repeat the settings' own keys.
+/// @throws InvalidArgument for a repeated key.
+RunConfiguration ToConfiguration(const OptimizeSettings& settings,
+                                 const RunConfiguration& extra = {});
+
+/// The settings stored in `configuration` (unknown keys are ignored: they
+/// are the caller's extras).
+/// @throws InvalidArgument naming the key when a settings key is missing or
+///         its value does not parse.
+OptimizeSettings SettingsFromConfiguration(const RunConfiguration& configuration);
+
+/// The value of `key` in `configuration`, if present.
+std::optional<std::string> ConfigurationValue(const RunConfiguration& configuration,
+                                              const std::string& key);
+
+/// One line per differing key, "  key: stored 'a', requested 'b'" (a missing
+/// key shows as "(absent)"); empty when the two are equal.
+std::string DescribeDifference(const RunConfiguration& stored, const RunConfiguration& requested);
+
+/// The run seed's independent streams.
+std::uint64_t TrainingEpisodeSeed(std::uint64_t run_seed, int trial, int index);
+std::uint64_t HeldOutEpisodeSeed(std::uint64_t run_seed, int index);
+std::uint64_t OptimizerSeed(std::uint64_t run_seed);
+std::uint64_t RefitSeed(std::uint64_t run_seed, int batch);
+
+}  // namespace boptgmm

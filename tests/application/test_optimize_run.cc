@@ -1,0 +1,592 @@
+// The optimise/resume use-case against the fakes: what a run stores, that
+// interrupted and crashed runs resume bit-identically, and what is refused.
+
+#include <atomic>
+#include <chrono>
+#include <cmath>
+#include <cstring>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <catch2/catch.hpp>
+
+#include "boptgmm/application/optimize_run.h"
+#include "boptgmm/domain/random.h"
+#include "boptgmm/infrastructure/thread_pool.h"
+#include "fake_trial_store.h"
+
+namespace boptgmm {
+namespace {
+
+using testing::InMemoryTrialStore;
+
+// A point that moves by v·dt from a seed-drawn start; success when x >= 1
+// within the horizon. A policy whose attractor lies further out reaches it
+// sooner, so the means update can raise the success rate.
+class ReachEnvironment final : public Environment {
+ public:
+  ReachEnvironment() {
+    info_.name = "reach";
+    info_.horizon = 45;
+    info_.control_period = std::chrono::duration<double>(0.1);
+    info_.success_threshold = 1.0;
+    info_.progress_unit = "m";
+  }
+
+ private:
+  Observation DoReset(std::uint64_t seed) override {
+    RandomEngine rng(seed);
+    observation_ = Observation{};
+    observation_.p_object_ee = Eigen::Vector3d(0.5 * UniformUnit(rng), 0.2 * UniformUnit(rng) - 0.1,
+                                               0.2 * UniformUnit(rng) - 0.1);
+    observation_.object_joint = observation_.p_object_ee.x();
+    steps_ = 0;
+    status_ = EpisodeStatus::kRunning;
+    return observation_;
+  }
+  StepResult DoStep(const Eigen::Vector3d& v) noexcept override {
+    if (status_ != EpisodeStatus::kRunning) return {observation_, status_};
+    ++steps_;
+    observation_.p_object_ee += v * info_.control_period.count();
+    observation_.object_joint = observation_.p_object_ee.x();
+    observation_.time = steps_ * info_.control_period;
+    if (observation_.object_joint >= info_.success_threshold) {
+      status_ = EpisodeStatus::kSuccess;
+    } else if (observation_.p_object_ee.tail<2>().cwiseAbs().maxCoeff() > 0.3) {
+      status_ = EpisodeStatus::kLeftWorkspace;
+    } else if (steps_ >= info_.horizon) {
+      status_ = EpisodeStatus::kHorizon;
+    }
+    return {observation_, status_};
+  }
+  std::string DoFailureMessage() const override { return ""; }
+  const EnvironmentInfo& DoInfo() const override { return info_; }
+
+  EnvironmentInfo info_;
+  Observation observation_;
+  int steps_ = 0;
+  EpisodeStatus status_ = EpisodeStatus::kHorizon;
+};
+
+class ReachFactory final : public EnvironmentFactory {
+ public:
+  mutable std::atomic<int> created{0};
+
+ private:
+  std::unique_ptr<Environment> DoCreate() const override {
+    ++created;
+    return std::make_unique<ReachEnvironment>();
+  }
+  const EnvironmentInfo& DoInfo() const override { return prototype_.info(); }
+  ReachEnvironment prototype_;
+};
+
+// ṡ = −0.8 (s − g), g = (1.02, 0, 0), from two components along x.
+Gmm ReachPolicy() {
+  const Eigen::Matrix3d a = -0.8 * Eigen::Matrix3d::Identity();
+  const Eigen::Vector3d goal(1.02, 0.0, 0.0);
+  const Eigen::Matrix3d sigma_s = 0.05 * Eigen::Matrix3d::Identity();
+  std::vector<Eigen::VectorXd> means;
+  std::vector<Eigen::MatrixXd> covariances;
+  for (const double x : {0.3, 0.8}) {
+    const Eigen::Vector3d mu_s(x, 0.0, 0.0);
+    Eigen::VectorXd mean(6);
+    mean << mu_s, a * (mu_s - goal);
+    Eigen::MatrixXd covariance(6, 6);
+    covariance.topLeftCorner<3, 3>() = sigma_s;
+    covariance.bottomLeftCorner<3, 3>() = a * sigma_s;
+    covariance.topRightCorner<3, 3>() = (a * sigma_s).transpose();
+    covariance.bottomRightCorner<3, 3>() =
+        a * sigma_s * a.transpose() + 0.01 * Eigen::Matrix3d::Identity();
+    means.push_back(mean);
+    covariances.push_back(covariance);
+  }
+  return Gmm(Eigen::Vector2d(0.5, 0.5), means, covariances, 3);
+}
+
+class SystemlessClock final : public Clock {
+ private:
+  std::chrono::duration<double> DoMonotonic() const override {
+    return std::chrono::duration<double>(ticks_.fetch_add(1) * 1e-3);
+  }
+  std::string DoUtcTimestamp() const override { return "2026-12-14T08:00:00Z"; }
+  mutable std::atomic<long> ticks_{0};
+};
+
+// Requests a stop once `after` episodes have been stored in this call.
+class StopAfterEpisodes final : public StopRequest, public ProgressSink {
+ public:
+  explicit StopAfterEpisodes(int after) : after_(after) {}
+  int episodes = 0;
+  int trials = 0;
+  int evaluations = 0;
+  std::vector<std::string> messages;
+
+ private:
+  bool DoRequested() const noexcept override { return after_ >= 0 && episodes >= after_; }
+  void DoReport(const RunProgress& progress) noexcept override {
+    if (progress.event == RunEvent::kEpisode) ++episodes;
+    if (progress.event == RunEvent::kTrial) ++trials;
+    if (progress.event == RunEvent::kEvaluation) ++evaluations;
+    if (!progress.message.empty()) messages.push_back(progress.message);
+  }
+  int after_;
+};
+
+// Forwards to a store and throws kIo on the `crash_at`-th mutating call, as
+// a process killed in the middle of a write would leave things.
+class CrashingStore final : public TrialStore {
+ public:
+  CrashingStore(TrialStore& inner, int crash_at) : inner_(inner), crash_at_(crash_at) {}
+
+ private:
+  void Write() {
+    if (++writes_ == crash_at_) throw TrialStoreError(TrialStoreError::Kind::kIo, "crash");
+  }
+  void DoCreateRun(const RunDefinition& run) override { Write(), inner_.CreateRun(run); }
+  std::optional<RunRecord> DoFindRun(const std::string& name) override {
+    return inner_.FindRun(name);
+  }
+  std::vector<RunRecord> DoListRuns() override { return inner_.ListRuns(); }
+  std::unique_ptr<RunLock> DoLockRun(const std::string& name) override {
+    return inner_.LockRun(name);
+  }
+  bool DoIsRunLocked(const std::string& name) override { return inner_.IsRunLocked(name); }
+  void DoSetRunStatus(const std::string& name, RunStatus status, double wall,
+                      const std::string& message) override {
+    // Status writes after the crash point would be the dead process's: skip.
+    if (writes_ >= crash_at_) return;
+    Write(), inner_.SetRunStatus(name, status, wall, message);
+  }
+  void DoAddTrial(const std::string& run, const TrialRecord& trial) override {
+    Write(), inner_.AddTrial(run, trial);
+  }
+  void DoCompleteTrial(const std::string& run, int number, int successes, double cost) override {
+    Write(), inner_.CompleteTrial(run, number, successes, cost);
+  }
+  void DoAddEvaluation(const std::string& run, const EvaluationRecord& evaluation) override {
+    Write(), inner_.AddEvaluation(run, evaluation);
+  }
+  void DoCompleteEvaluation(const std::string& run, int number, int successes) override {
+    Write(), inner_.CompleteEvaluation(run, number, successes);
+  }
+  void DoAddEpisode(const std::string& run, const EpisodeRecord& episode) override {
+    Write(), inner_.AddEpisode(run, episode);
+  }
+  RunHistory DoLoadHistory(const std::string& run) override { return inner_.LoadHistory(run); }
+  std::string DoDescribe() const override { return "crashing store"; }
+
+  TrialStore& inner_;
+  int crash_at_;
+  int writes_ = 0;
+};
+
+class PoolExecutor final : public ParallelExecutor {
+ public:
+  explicit PoolExecutor(int workers) : pool_(workers) {}
+
+ private:
+  int DoNumWorkers() const override { return pool_.num_workers(); }
+  void DoForEach(int count, const std::function<void(int, int)>& task) override {
+    pool_.ForEach(count, task);
+  }
+  ThreadPool pool_;
+};
+
+OptimizeRequest SmallRequest(OptimizationMethod method = OptimizationMethod::kBayesian) {
+  OptimizeRequest request;
+  request.run = "reach-1";
+  request.settings.method = method;
+  request.settings.task = "reach";
+  request.settings.update.operators = UpdateOperators::Parse("means");
+  request.settings.training_episodes = 48;
+  request.settings.episodes_per_trial = 4;
+  request.settings.deep_eval_episodes = 10;
+  request.settings.online_eval_interval = 4;
+  request.settings.refit_em.num_components = 2;
+  request.settings.seed = 11;
+  request.base_policy = ReachPolicy();
+  request.extra = {{"base", "hand-made reach policy"}};
+  request.software_version = "test";
+  if (method == OptimizationMethod::kOnlineGmm) {
+    // Two straight demonstrations along x at 10 Hz.
+    for (const double y : {-0.05, 0.05}) {
+      Demonstration demo;
+      demo.times = Eigen::VectorXd::LinSpaced(30, 0.0, 2.9);
+      demo.positions.resize(30, 3);
+      for (int i = 0; i < 30; ++i) demo.positions.row(i) << 1.02 - 1.02 * std::exp(-0.08 * i), y, 0.0;
+      request.demonstrations.push_back(demo);
+    }
+  }
+  return request;
+}
+
+struct Harness {
+  explicit Harness(TrialStore& store, int workers = 1, int stop_after = -1)
+      : executor(workers), stop(stop_after),
+        run(OptimizePorts{store, factory, executor, clock, stop, stop}) {}
+  ReachFactory factory;
+  PoolExecutor executor;
+  SystemlessClock clock;
+  StopAfterEpisodes stop;
+  OptimizeRun run;
+};
+
+bool Same(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  return a.rows() == b.rows() && a.cols() == b.cols() &&
+         std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
+}
+
+// Everything a resume must reproduce (durations and statuses aside).
+void RequireSameHistory(const RunHistory& a, const RunHistory& b) {
+  REQUIRE(a.trials.size() == b.trials.size());
+  for (std::size_t i = 0; i < a.trials.size(); ++i) {
+    INFO("trial " << i);
+    CHECK(a.trials[i].number == b.trials[i].number);
+    CHECK(Same(a.trials[i].update, b.trials[i].update));
+    CHECK(a.trials[i].status == b.trials[i].status);
+    CHECK(a.trials[i].successes == b.trials[i].successes);
+    CHECK(std::memcmp(&a.trials[i].cost, &b.trials[i].cost, sizeof(double)) == 0);
+  }
+  REQUIRE(a.evaluations.size() == b.evaluations.size());
+  for (std::size_t i = 0; i < a.evaluations.size(); ++i) {
+    INFO("evaluation " << i);
+    CHECK(a.evaluations[i].trial == b.evaluations[i].trial);
+    CHECK(Same(a.evaluations[i].update, b.evaluations[i].update));
+    CHECK(a.evaluations[i].training_episodes == b.evaluations[i].training_episodes);
+    CHECK(a.evaluations[i].successes == b.evaluations[i].successes);
+    CHECK(a.evaluations[i].status == b.evaluations[i].status);
+  }
+  REQUIRE(a.episodes.size() == b.episodes.size());
+  for (std::size_t i = 0; i < a.episodes.size(); ++i) {
+    INFO("episode " << i);
+    CHECK(a.episodes[i].set == b.episodes[i].set);
+    CHECK(a.episodes[i].owner == b.episodes[i].owner);
+    CHECK(a.episodes[i].index == b.episodes[i].index);
+    CHECK(a.episodes[i].seed == b.episodes[i].seed);
+    CHECK(a.episodes[i].reason == b.episodes[i].reason);
+    CHECK(a.episodes[i].steps == b.episodes[i].steps);
+    CHECK(std::memcmp(&a.episodes[i].final_progress, &b.episodes[i].final_progress,
+                      sizeof(double)) == 0);
+    CHECK(Same(a.episodes[i].positions, b.episodes[i].positions));
+  }
+}
+
+RunHistory Uninterrupted(const OptimizeRequest& request, int workers = 1) {
+  InMemoryTrialStore store;
+  Harness harness(store, workers);
+  const OptimizeOutcome outcome = harness.run.Run(request);
+  REQUIRE(outcome.ending == RunEnding::kFinished);
+  return store.LoadHistory(request.run);
+}
+
+TEST_CASE("a run stores the base evaluation, every trial and every episode",
+          "[application][optimize]") {
+  InMemoryTrialStore store;
+  Harness harness(store);
+  const OptimizeRequest request = SmallRequest();
+  const OptimizeOutcome outcome = harness.run.Run(request);
+
+  CHECK(outcome.ending == RunEnding::kFinished);
+  CHECK_FALSE(outcome.resumed);
+  CHECK(outcome.trials == 12);
+  CHECK(outcome.training_episodes == 48);
+  const RunHistory history = store.LoadHistory("reach-1");
+  CHECK(history.run.status == RunStatus::kFinished);
+  CHECK(history.run.definition.kind == "bopt");
+  REQUIRE(history.trials.size() == 12);
+  for (const TrialRecord& trial : history.trials) {
+    CHECK(trial.status == TrialStatus::kComplete);
+    CHECK(trial.episodes == 4);
+    CHECK(trial.update.size() == 6);  // means: 2 components × 3
+    CHECK(trial.cost == Approx(1.0 - trial.successes / 4.0));
+  }
+  // Trial 0 is the default point: the base policy itself.
+  CHECK(history.trials[0].update.isZero());
+  // The base deep evaluation runs first, on the held-out seeds.
+  REQUIRE_FALSE(history.evaluations.empty());
+  const EvaluationRecord& base = history.evaluations[0];
+  CHECK(base.trial == -1);
+  CHECK(base.training_episodes == 0);
+  CHECK(base.status == EvaluationStatus::kComplete);
+  CHECK(outcome.base->successes == base.successes);
+  int training = 0, evaluation = 0;
+  for (const EpisodeRecord& episode : history.episodes) {
+    if (episode.set == EpisodeSet::kTraining) {
+      ++training;
+      CHECK(episode.seed == TrainingEpisodeSeed(11, episode.owner, episode.index));
+    } else {
+      ++evaluation;
+      CHECK(episode.seed == HeldOutEpisodeSeed(11, episode.index));
+    }
+  }
+  CHECK(training == 48);
+  CHECK(evaluation == 10 * static_cast<int>(history.evaluations.size()));
+  // Incumbent evaluations follow the trials that moved the recommendation,
+  // at the training-episode count of that moment.
+  for (std::size_t i = 1; i < history.evaluations.size(); ++i) {
+    CHECK(history.evaluations[i].training_episodes == 4 * (history.evaluations[i].trial + 1));
+    CHECK(history.evaluations[i].update.size() == 6);
+  }
+  CHECK(harness.stop.trials == 12);
+  CHECK(harness.stop.episodes == training + evaluation);
+}
+
+TEST_CASE("the optimiser improves the reach policy's held-out success", "[application][optimize]") {
+  OptimizeRequest request = SmallRequest();
+  request.settings.training_episodes = 160;
+  request.settings.deep_eval_episodes = 40;
+  InMemoryTrialStore store;
+  Harness harness(store, 2);
+  const OptimizeOutcome outcome = harness.run.Run(request);
+  REQUIRE(outcome.base);
+  REQUIRE(outcome.incumbent);
+  const double base = outcome.base->successes / 40.0;
+  const double incumbent = outcome.incumbent->successes / 40.0;
+  INFO("base " << base << ", incumbent " << incumbent);
+  CHECK(base < 0.7);
+  CHECK(incumbent >= base + 0.2);
+}
+
+TEST_CASE("results do not depend on the number of workers", "[application][optimize]") {
+  const OptimizeRequest request = SmallRequest();
+  RequireSameHistory(Uninterrupted(request, 1), Uninterrupted(request, 3));
+}
+
+TEST_CASE("a run interrupted after any episode resumes bit-identically",
+          "[application][optimize][resume]") {
+  const OptimizeRequest request = SmallRequest();
+  const RunHistory reference = Uninterrupted(request);
+  const int total = static_cast<int>(reference.episodes.size());
+  for (const int stop_after : {1, 3, 10, 11, 13, 27, 40, total - 1}) {
+    INFO("stop after " << stop_after << " episodes");
+    InMemoryTrialStore store;
+    {
+      Harness first(store, 2, stop_after);
+      const OptimizeOutcome outcome = first.run.Run(request);
+      CHECK(outcome.ending == RunEnding::kInterrupted);
+      CHECK(store.FindRun("reach-1")->status == RunStatus::kInterrupted);
+      // Two workers may each finish the episode they had started.
+      CHECK(store.episode_count("reach-1") >= stop_after);
+      CHECK(store.episode_count("reach-1") <= stop_after + 1);
+    }
+    Harness second(store, 1);
+    const OptimizeOutcome resumed = second.run.Resume("reach-1");
+    CHECK(resumed.ending == RunEnding::kFinished);
+    CHECK(resumed.resumed);
+    CHECK(resumed.episodes_run == total - (total - resumed.episodes_run));
+    RequireSameHistory(reference, store.LoadHistory("reach-1"));
+  }
+}
+
+TEST_CASE("a run that crashed at any write resumes bit-identically",
+          "[application][optimize][resume]") {
+  const OptimizeRequest request = SmallRequest();
+  const RunHistory reference = Uninterrupted(request);
+  for (const int crash_at : {1, 2, 3, 5, 14, 15, 16, 17, 30, 61, 62, 90}) {
+    INFO("crash at write " << crash_at);
+    InMemoryTrialStore store;
+    {
+      CrashingStore crashing(store, crash_at);
+      Harness first(crashing);
+      CHECK_THROWS_AS(first.run.Run(request), TrialStoreError);
+    }
+    Harness second(store);
+    // The same command again continues the run (or starts it, if the crash
+    // came before it was created).
+    const OptimizeOutcome outcome = second.run.Run(request);
+    CHECK(outcome.ending == RunEnding::kFinished);
+    RequireSameHistory(reference, store.LoadHistory("reach-1"));
+  }
+}
+
+TEST_CASE("a stored episode is never run again", "[application][optimize][resume]") {
+  const OptimizeRequest request = SmallRequest();
+  InMemoryTrialStore store;
+  int first_run = 0;
+  {
+    Harness first(store, 1, 25);
+    first_run = first.run.Run(request).episodes_run;
+  }
+  Harness second(store);
+  const OptimizeOutcome outcome = second.run.Resume("reach-1");
+  const int total = static_cast<int>(store.LoadHistory("reach-1").episodes.size());
+  CHECK(first_run == 25);
+  CHECK(outcome.episodes_run == total - 25);
+}
+
+TEST_CASE("resuming a finished run does nothing", "[application][optimize][resume]") {
+  InMemoryTrialStore store;
+  const OptimizeRequest request = SmallRequest();
+  {
+    Harness first(store);
+    first.run.Run(request);
+  }
+  const int writes = store.committed_writes();
+  Harness second(store);
+  const OptimizeOutcome outcome = second.run.Resume("reach-1");
+  CHECK(outcome.ending == RunEnding::kAlreadyFinished);
+  CHECK(outcome.episodes_run == 0);
+  CHECK(outcome.trials == 12);
+  CHECK(outcome.training_episodes == 48);
+  CHECK(store.committed_writes() == writes);
+  CHECK(second.run.Run(request).ending == RunEnding::kAlreadyFinished);
+}
+
+TEST_CASE("a run with another configuration is refused with the difference",
+          "[application][optimize][resume]") {
+  InMemoryTrialStore store;
+  {
+    Harness first(store, 1, 5);
+    first.run.Run(SmallRequest());
+  }
+  const int writes = store.committed_writes();
+  OptimizeRequest changed = SmallRequest();
+  changed.settings.episodes_per_trial = 8;
+  changed.settings.update.mean_bound = 0.02;
+  Harness second(store);
+  try {
+    second.run.Run(changed);
+    FAIL("no error");
+  } catch (const RunMismatchError& error) {
+    const std::string message = error.what();
+    CHECK_THAT(message, Catch::Contains("eval_episodes: stored '4', requested '8'"));
+    CHECK_THAT(message, Catch::Contains("update.mean_bound: stored '0.05', requested '0.02'"));
+  }
+  OptimizeRequest other_base = SmallRequest();
+  other_base.base_policy = Gmm(Eigen::Vector2d(0.4, 0.6), other_base.base_policy->means(),
+                               other_base.base_policy->covariances(), 3);
+  CHECK_THROWS_WITH(second.run.Run(other_base), Catch::Contains("base policy"));
+  CHECK(store.committed_writes() == writes);
+}
+
+TEST_CASE("a second writer of the same run is refused", "[application][optimize]") {
+  InMemoryTrialStore store;
+  {
+    Harness first(store, 1, 5);
+    first.run.Run(SmallRequest());
+  }
+  store.foreign_locks.insert("reach-1");
+  const int episodes = store.episode_count("reach-1");
+  Harness second(store);
+  try {
+    second.run.Resume("reach-1");
+    FAIL("no error");
+  } catch (const TrialStoreError& error) {
+    CHECK(error.kind() == TrialStoreError::Kind::kLocked);
+  }
+  CHECK(store.episode_count("reach-1") == episodes);
+}
+
+TEST_CASE("resuming an unknown run names the known ones", "[application][optimize]") {
+  InMemoryTrialStore store;
+  {
+    Harness first(store, 1, 2);
+    first.run.Run(SmallRequest());
+  }
+  Harness second(store);
+  CHECK_THROWS_WITH(second.run.Resume("nope"), Catch::Contains("no run named 'nope'") &&
+                                                   Catch::Contains("reach-1"));
+}
+
+TEST_CASE("invalid settings store nothing", "[application][optimize]") {
+  InMemoryTrialStore store;
+  Harness harness(store);
+  OptimizeRequest request = SmallRequest();
+  request.settings.episodes_per_trial = 0;
+  CHECK_THROWS_AS(harness.run.Run(request), InvalidArgument);
+  request = SmallRequest();
+  request.run = "bad name";
+  CHECK_THROWS_AS(harness.run.Run(request), InvalidArgument);
+  CHECK(store.ListRuns().empty());
+}
+
+TEST_CASE("a target stops the run once an incumbent reaches it", "[application][optimize]") {
+  OptimizeRequest request = SmallRequest();
+  request.settings.training_episodes = 400;
+  request.settings.target_success = 0.7;
+  InMemoryTrialStore store;
+  Harness harness(store);
+  const OptimizeOutcome outcome = harness.run.Run(request);
+  CHECK(outcome.ending == RunEnding::kFinished);
+  CHECK(outcome.message == "target reached");
+  REQUIRE(outcome.incumbent);
+  CHECK(outcome.incumbent->successes >= 7);
+  CHECK(outcome.training_episodes < 400);
+}
+
+TEST_CASE("the online-GMM baseline refits on successful rollouts and resumes",
+          "[application][optimize][online]") {
+  const OptimizeRequest request = SmallRequest(OptimizationMethod::kOnlineGmm);
+  const RunHistory reference = Uninterrupted(request);
+  CHECK(reference.run.definition.kind == "online-gmm");
+  REQUIRE(reference.trials.size() == 12);
+  // Deep evaluations: the base, then after every 4th batch.
+  REQUIRE(reference.evaluations.size() == 4);
+  CHECK(reference.evaluations[1].trial == 3);
+  CHECK(reference.evaluations[3].trial == 11);
+  int kept = 0;
+  for (const EpisodeRecord& episode : reference.episodes) {
+    if (episode.set != EpisodeSet::kTraining) {
+      CHECK(episode.positions.size() == 0);
+    } else if (episode.success()) {
+      ++kept;
+      CHECK(episode.positions.rows() == episode.steps + 1);
+      CHECK(episode.positions.cols() == 3);
+    } else {
+      CHECK(episode.positions.size() == 0);
+    }
+  }
+  CHECK(kept > 0);
+  // The refitted model changes what later batches do.
+  CHECK(reference.evaluations[3].successes != reference.evaluations[0].successes);
+
+  InMemoryTrialStore store;
+  {
+    Harness first(store, 2, 21);
+    CHECK(first.run.Run(request).ending == RunEnding::kInterrupted);
+  }
+  Harness second(store);
+  CHECK(second.run.Resume("reach-1", request.demonstrations).ending == RunEnding::kFinished);
+  RequireSameHistory(reference, store.LoadHistory("reach-1"));
+
+  OptimizeRequest other = request;
+  other.demonstrations.pop_back();
+  InMemoryTrialStore fresh;
+  {
+    Harness first(fresh, 1, 3);
+    first.run.Run(request);
+  }
+  Harness third(fresh);
+  CHECK_THROWS_AS(third.run.Resume("reach-1", other.demonstrations), RunMismatchError);
+}
+
+TEST_CASE("settings round-trip through the stored configuration", "[application][optimize]") {
+  OptimizeSettings settings;
+  settings.method = OptimizationMethod::kOnlineGmm;
+  settings.seed = 18446744073709551615ULL;
+  settings.target_success = 0.85;
+  settings.update.sigma = 0.123456789012345678;
+  settings.update.block = CovarianceBlock::kState;
+  settings.refit_em.reg_covar = 1e-3;
+  settings.refit_rows.velocity_estimate = VelocityEstimate::kCentralDifference;
+  const RunConfiguration configuration = ToConfiguration(settings, {{"demos", "a.csv"}});
+  const OptimizeSettings back = SettingsFromConfiguration(configuration);
+  CHECK(ToConfiguration(back, {{"demos", "a.csv"}}) == configuration);
+  CHECK(back.seed == settings.seed);
+  CHECK(back.update.sigma == settings.update.sigma);
+  CHECK(*back.target_success == 0.85);
+  CHECK(back.update.block == CovarianceBlock::kState);
+  CHECK(ConfigurationValue(configuration, "demos") == std::optional<std::string>("a.csv"));
+  CHECK_THROWS_WITH(ToConfiguration(settings, {{"seed", "1"}}), Catch::Contains("'seed'"));
+  RunConfiguration broken = configuration;
+  broken[2].second = "12x";
+  CHECK_THROWS_WITH(SettingsFromConfiguration(broken), Catch::Contains("'seed' = '12x'"));
+  CHECK(DescribeDifference(configuration, configuration).empty());
+  CHECK(DescribeDifference(configuration, {}).find("method: stored 'online-gmm', requested "
+                                                   "(absent)") != std::string::npos);
+}
+
+}  // namespace
+}  // namespace boptgmm
