@@ -34,7 +34,7 @@ add_subdirectory(composition)
 # Each layer may link only what its rules allow (docs/architecture.md).
 boptgmm_check_links(boptgmm_domain ALLOWED Eigen3::Eigen Boost::headers Boost::boost)
 boptgmm_check_links(boptgmm_application ALLOWED boptgmm::domain)
-boptgmm_check_links(boptgmm_infrastructure ALLOWED Threads::Threads)
+boptgmm_check_links(boptgmm_infrastructure ALLOWED Threads::Threads boptgmm::application)
 
 if(BOPTGMM_BUILD_TESTS)
   enable_testing()

@@ -1,2 +1,5 @@
 # Suites of the infrastructure layer.
 boptgmm_add_test(test_infrastructure_log SOURCES test_log.cc LIBS boptgmm::infrastructure)
+boptgmm_add_test(test_infrastructure_signals SOURCES test_signals.cc LIBS boptgmm::infrastructure)
+boptgmm_add_test(test_infrastructure_clocks SOURCES test_clocks.cc LIBS boptgmm::infrastructure)
+boptgmm_add_test(test_infrastructure_progress SOURCES test_progress.cc LIBS boptgmm::infrastructure)
