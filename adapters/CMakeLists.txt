@@ -2,3 +2,4 @@
 add_subdirectory(files)
 add_subdirectory(synthetic)
 add_subdirectory(mujoco)
+add_subdirectory(sqlite)

@@ -13,3 +13,5 @@ add_executable(bopt-gmm-bench
 target_link_libraries(bopt-gmm-bench PRIVATE boptgmm::domain boptgmm_allocation_counter)
 boptgmm_layer_options(bopt-gmm-bench)
 target_link_libraries(bopt-gmm-bench PRIVATE boptgmm::adapter_mujoco boptgmm::infrastructure)
+target_sources(bopt-gmm-bench PRIVATE bench_trial_store.cc)
+target_link_libraries(bopt-gmm-bench PRIVATE boptgmm::adapter_sqlite)

@@ -31,4 +31,8 @@ int RunSimulation(int argc, char** argv);
 /// optimiser search per update space, re-evaluated on held-out episodes.
 int RunCalibrate(int argc, char** argv);
 
+/// `trial-store [--episodes N] [--rows R] [--dir DIR]`: time of one
+/// AddEpisode in the SQLite store with synchronous=FULL and NORMAL.
+int RunTrialStore(int argc, char** argv);
+
 }  // namespace boptgmm::bench

@@ -19,6 +19,7 @@ constexpr Command kCommands[] = {
     {"surrogate", boptgmm::bench::RunSurrogate, "random-forest fit/predict, EI and Sobol cost"},
     {"simulation", boptgmm::bench::RunSimulation, "MuJoCo physics/control/episode throughput"},
     {"calibrate", boptgmm::bench::RunCalibrate, "task calibration: base GMM and update search"},
+    {"trial-store", boptgmm::bench::RunTrialStore, "SQLite AddEpisode time, synchronous FULL/NORMAL"},
 };
 
 void PrintUsage(std::ostream& out) {
