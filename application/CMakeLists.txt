@@ -8,6 +8,7 @@ add_library(boptgmm_application
   src/episodes.cc
   src/inspect_policy.cc
   src/predict_velocities.cc
+  src/report_runs.cc
 )
 add_library(boptgmm::application ALIAS boptgmm_application)
 target_include_directories(boptgmm_application PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

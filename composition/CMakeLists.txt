@@ -21,3 +21,6 @@ endif()
 # The simulation commands (demos, evaluate) of the MuJoCo adapter.
 target_sources(bopt-gmm PRIVATE src/command_demos.cc src/command_evaluate.cc)
 target_link_libraries(bopt-gmm PRIVATE boptgmm::adapter_mujoco)
+# The runs and report commands: read-only over the SQLite store, rendered by the report adapter.
+target_sources(bopt-gmm PRIVATE src/report_commands.cc)
+target_link_libraries(bopt-gmm PRIVATE boptgmm::adapter_report boptgmm::adapter_sqlite)

@@ -8,5 +8,9 @@ int RunFit(int argc, char** argv);
 int RunPredict(int argc, char** argv);
 int RunInspect(int argc, char** argv);
 int RunQuickstart(int argc, char** argv);
+/// `runs [--db FILE] [--format table|csv|json]`: one line per stored run.
+int RunListRuns(int argc, char** argv);
+/// `report [--db FILE] [--run NAME ...] [--format ...] [--plot FILE]`.
+int RunReportRuns(int argc, char** argv);
 
 }  // namespace boptgmm::cli

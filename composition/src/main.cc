@@ -24,6 +24,9 @@ constexpr Command kCommands[] = {
     {"inspect", boptgmm::cli::RunInspect, "show a policy's weights, means and stability"},
     {"demos", boptgmm::cli::RunDemos, "record scripted demonstrations of a simulated task (CSV)"},
     {"evaluate", boptgmm::cli::RunEvaluate, "success rate of a policy on a simulated task"},
+    {"runs", boptgmm::cli::RunListRuns, "list the stored runs with status and progress"},
+    {"report", boptgmm::cli::RunReportRuns,
+     "base vs. incumbent success, episodes to 80 %, learning curves (table/CSV/JSON/SVG)"},
 };
 
 void PrintUsage(std::ostream& out) {

@@ -3,6 +3,7 @@ boptgmm_add_test(test_adapters_mujoco SOURCES test_mujoco.cc LIBS boptgmm::adapt
 boptgmm_add_test(test_adapters_files
   SOURCES test_demo_csv.cc test_point_csv.cc test_policy_json.cc test_synthetic.cc test_port_contracts.cc
   LIBS boptgmm::adapter_files boptgmm::adapter_synthetic nlohmann_json::nlohmann_json)
+boptgmm_add_test(test_adapters_report SOURCES test_report_formats.cc LIBS boptgmm::adapter_report nlohmann_json::nlohmann_json)
 # The SQLite trial store; the suite also opens raw connections to set up damaged files.
 find_package(SQLite3 REQUIRED)
 boptgmm_add_test(test_adapters_sqlite SOURCES test_sqlite_store.cc LIBS boptgmm::adapter_sqlite SQLite::SQLite3)
