@@ -268,15 +268,24 @@ TEST_CASE("ThreadPool runs every index once on distinct workers", "[application]
 }
 
 TEST_CASE("ThreadPool rethrows the first exception and skips the rest", "[application][thread_pool]") {
-  ThreadPool pool(2);
+  // With one worker the order is fixed, so exactly the tasks after the
+  // failing one are skipped. (With two, how many the other worker starts
+  // before it sees the failure depends on scheduling.)
+  ThreadPool serial(1);
   std::atomic<int> started{0};
+  CHECK_THROWS_WITH(serial.ForEach(1000,
+                                   [&](int index, int) {
+                                     ++started;
+                                     if (index == 3) throw std::runtime_error("task 3 failed");
+                                   }),
+                    "task 3 failed");
+  CHECK(started.load() == 4);
+  ThreadPool pool(2);
   CHECK_THROWS_WITH(pool.ForEach(1000,
                                  [&](int index, int) {
-                                   ++started;
                                    if (index == 3) throw std::runtime_error("task 3 failed");
                                  }),
                     "task 3 failed");
-  CHECK(started.load() < 1000);
   std::atomic<int> after{0};
   pool.ForEach(5, [&](int, int) { ++after; });  // the pool is still usable
   CHECK(after.load() == 5);
