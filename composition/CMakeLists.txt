@@ -21,6 +21,13 @@ endif()
 # The simulation commands (demos, evaluate) of the MuJoCo adapter.
 target_sources(bopt-gmm PRIVATE src/command_demos.cc src/command_evaluate.cc)
 target_link_libraries(bopt-gmm PRIVATE boptgmm::adapter_mujoco)
+# The component graph that wires the main job (Boost.Graph, header-only),
+# a library of its own so that its tests need not link the executable.
+add_library(boptgmm_component_graph STATIC src/component_graph.cc)
+add_library(boptgmm::component_graph ALIAS boptgmm_component_graph)
+target_include_directories(boptgmm_component_graph PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/src>)
+target_link_libraries(boptgmm_component_graph PUBLIC boptgmm::domain PRIVATE Boost::headers)
+boptgmm_layer_options(boptgmm_component_graph)
 # The runs and report commands: read-only over the SQLite store, rendered by the report adapter.
 target_sources(bopt-gmm PRIVATE src/report_commands.cc)
 target_link_libraries(bopt-gmm PRIVATE boptgmm::adapter_report boptgmm::adapter_sqlite)
