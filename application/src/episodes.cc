@@ -104,6 +104,29 @@ std::vector<EpisodeOutcome> RunEpisodes(const EnvironmentFactory& environments,
   return outcomes;
 }
 
+std::vector<EpisodeOutcome> RecordSuccessfulEpisodes(Environment& environment,
+                                                     EpisodeController& controller, int count,
+                                                     std::uint64_t seed, int* attempts) {
+  if (count < 1) {
+    throw InvalidArgument("RecordSuccessfulEpisodes: count = " + std::to_string(count) + " < 1");
+  }
+  std::vector<EpisodeOutcome> recorded;
+  int attempt = 0;
+  for (; attempt < 3 * count && static_cast<int>(recorded.size()) < count; ++attempt) {
+    EpisodeOutcome outcome = RunEpisode(environment, controller,
+                                        DeriveSeed(seed, static_cast<std::uint64_t>(attempt)),
+                                        {.record_trajectory = true});
+    if (outcome.success()) recorded.push_back(std::move(outcome));
+  }
+  if (attempts != nullptr) *attempts = attempt;
+  if (static_cast<int>(recorded.size()) < count) {
+    throw ExternalError("only " + std::to_string(recorded.size()) + " of " +
+                        std::to_string(count) + " demonstrations of " + environment.info().name +
+                        " succeeded in " + std::to_string(attempt) + " attempts");
+  }
+  return recorded;
+}
+
 std::vector<std::uint64_t> EpisodeSeeds(std::uint64_t run_seed, int count) {
   if (count < 0) throw InvalidArgument("EpisodeSeeds: count = " + std::to_string(count) + " < 0");
   std::vector<std::uint64_t> seeds(static_cast<std::size_t>(count));

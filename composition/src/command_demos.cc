@@ -57,25 +57,9 @@ int RunDemos(int argc, char** argv) {
     const auto environment = factory->Create();
     const auto demonstrator = MakeScriptedDemonstrator(config.task);
 
-    // Up to 3·N attempts, so a rare failed demonstration does not end the run.
-    std::vector<EpisodeOutcome> recorded;
     int attempts = 0;
-    for (; attempts < 3 * count && static_cast<int>(recorded.size()) < count; ++attempts) {
-      EpisodeOutcome outcome = RunEpisode(*environment, *demonstrator,
-                                          DeriveSeed(seed, static_cast<std::uint64_t>(attempts)),
-                                          {.record_trajectory = true});
-      if (outcome.success()) {
-        recorded.push_back(std::move(outcome));
-      } else {
-        log.Warning("demonstration attempt " + std::to_string(attempts) + " ended with " +
-                    std::string(ToString(outcome.reason)) + "; skipped");
-      }
-    }
-    if (static_cast<int>(recorded.size()) < count) {
-      throw ExternalError("only " + std::to_string(recorded.size()) + " of " +
-                          std::to_string(count) + " demonstrations succeeded in " +
-                          std::to_string(attempts) + " attempts");
-    }
+    const std::vector<EpisodeOutcome> recorded =
+        RecordSuccessfulEpisodes(*environment, *demonstrator, count, seed, &attempts);
     const std::string out = Get<std::string>(in, "out");
     WriteDemonstrationCsv(out, recorded);
     log.Info("wrote " + std::to_string(count) + " " + config.task.name + " demonstrations (" +

@@ -6,6 +6,7 @@
 
 #include "cli.h"
 #include "commands.h"
+#include "optimize_commands.h"
 #include "simulation_commands.h"
 
 namespace {
@@ -24,6 +25,10 @@ constexpr Command kCommands[] = {
     {"inspect", boptgmm::cli::RunInspect, "show a policy's weights, means and stability"},
     {"demos", boptgmm::cli::RunDemos, "record scripted demonstrations of a simulated task (CSV)"},
     {"evaluate", boptgmm::cli::RunEvaluate, "success rate of a policy on a simulated task"},
+    {"optimize", boptgmm::cli::RunOptimize,
+     "improve a policy on a simulated task by Bayesian optimisation (the main job)"},
+    {"resume", boptgmm::cli::RunResume, "continue a stored run exactly where it stopped"},
+    {"graph", boptgmm::cli::RunGraph, "print the optimize command's component graph (DOT)"},
     {"runs", boptgmm::cli::RunListRuns, "list the stored runs with status and progress"},
     {"report", boptgmm::cli::RunReportRuns,
      "base vs. incumbent success, episodes to 80 %, learning curves (table/CSV/JSON/SVG)"},

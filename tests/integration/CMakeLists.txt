@@ -5,6 +5,9 @@ add_dependencies(test_integration_cli bopt-gmm)
 boptgmm_add_test(test_integration_simulation SOURCES test_simulation_cli.cc
   LIBS nlohmann_json::nlohmann_json)
 add_dependencies(test_integration_simulation bopt-gmm)
+boptgmm_add_test(test_integration_optimize SOURCES test_optimize_cli.cc
+  LIBS boptgmm::adapter_sqlite boptgmm::domain nlohmann_json::nlohmann_json)
+add_dependencies(test_integration_optimize bopt-gmm)
 boptgmm_add_test(test_integration_report SOURCES test_report_cli.cc
   LIBS boptgmm::adapter_sqlite boptgmm::application nlohmann_json::nlohmann_json)
 add_dependencies(test_integration_report bopt-gmm)

@@ -90,6 +90,17 @@ std::vector<EpisodeOutcome> RunEpisodes(const EnvironmentFactory& environments,
                                         ParallelExecutor& executor,
                                         const EpisodeOptions& options = {});
 
+/// The first `count` successful episodes of `controller` (a demonstrator)
+/// on seeds DeriveSeed(seed, attempt), attempt = 0, 1, …, with trajectories
+/// recorded; at most 3·count attempts, so a rare failed demonstration does not
+/// end the recording. *attempts (if not null) receives the attempts made.
+/// @throws InvalidArgument when count < 1.
+/// @throws ExternalError when fewer than `count` attempts succeed, or from
+///         Environment::Reset.
+std::vector<EpisodeOutcome> RecordSuccessfulEpisodes(Environment& environment,
+                                                     EpisodeController& controller, int count,
+                                                     std::uint64_t seed, int* attempts = nullptr);
+
 /// Seeds for `count` episodes of a run: DeriveSeed(run_seed, i).
 std::vector<std::uint64_t> EpisodeSeeds(std::uint64_t run_seed, int count);
 

@@ -1,0 +1,302 @@
+// The main job through the real binary: optimise, interrupt, kill -9 at
+// random moments, resume, and the refusals that protect stored runs.
+
+#include <signal.h>
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstring>
+#include <fstream>
+#include <iterator>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include "boptgmm/adapters/sqlite/sqlite_trial_store.h"
+#include "boptgmm/domain/random.h"
+#include "integration/run_cli.h"
+
+namespace boptgmm::testing {
+namespace {
+
+// A short drawer run: 12 trials of 4 episodes, deep evaluations of 8.
+const std::string kShortRun =
+    "optimize --task drawer --episodes 48 --eval-episodes 4 --deep-eval-episodes 8 "
+    "--demo-count 6 --seed 3 --run short";
+
+// Starts bopt-gmm with `args` (split on spaces) in `dir`; stdout and stderr
+// go to files there.
+pid_t Spawn(const TempDir& dir, const std::string& args, const std::string& log_name) {
+  std::vector<std::string> words = {kBoptGmmBinary};
+  std::size_t start = 0;
+  while (start < args.size()) {
+    const std::size_t end = args.find(' ', start);
+    const std::string word = args.substr(start, end - start);
+    if (!word.empty()) words.push_back(word);
+    if (end == std::string::npos) break;
+    start = end + 1;
+  }
+  const std::string log_path = (dir / log_name).string();
+  const pid_t pid = fork();
+  if (pid == 0) {
+    if (chdir(dir.path().c_str()) != 0) _exit(127);
+    FILE* log = std::fopen(log_path.c_str(), "w");
+    if (log == nullptr) _exit(127);
+    dup2(fileno(log), STDOUT_FILENO);
+    dup2(fileno(log), STDERR_FILENO);
+    std::vector<char*> argv;
+    for (std::string& word : words) argv.push_back(word.data());
+    argv.push_back(nullptr);
+    execv(argv[0], argv.data());
+    _exit(127);
+  }
+  return pid;
+}
+
+int Wait(pid_t pid) {
+  int status = 0;
+  waitpid(pid, &status, 0);
+  if (WIFEXITED(status)) return WEXITSTATUS(status);
+  return WIFSIGNALED(status) ? 128 + WTERMSIG(status) : -1;
+}
+
+RunHistory Load(const TempDir& dir, const std::string& run) {
+  auto store = OpenSqliteTrialStore(
+      {.path = dir / "runs.db", .access = SqliteTrialStoreOptions::Access::kReadOnly});
+  return store->LoadHistory(run);
+}
+
+bool SameBits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
+  return a.rows() == b.rows() && a.cols() == b.cols() &&
+         std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
+}
+
+void RequireSameHistory(const RunHistory& a, const RunHistory& b) {
+  REQUIRE(a.trials.size() == b.trials.size());
+  for (std::size_t i = 0; i < a.trials.size(); ++i) {
+    INFO("trial " << i);
+    CHECK(SameBits(a.trials[i].update, b.trials[i].update));
+    CHECK(a.trials[i].status == b.trials[i].status);
+    CHECK(a.trials[i].successes == b.trials[i].successes);
+    CHECK(a.trials[i].cost == b.trials[i].cost);
+  }
+  REQUIRE(a.evaluations.size() == b.evaluations.size());
+  for (std::size_t i = 0; i < a.evaluations.size(); ++i) {
+    INFO("evaluation " << i);
+    CHECK(a.evaluations[i].trial == b.evaluations[i].trial);
+    CHECK(a.evaluations[i].training_episodes == b.evaluations[i].training_episodes);
+    CHECK(a.evaluations[i].successes == b.evaluations[i].successes);
+    CHECK(SameBits(a.evaluations[i].update, b.evaluations[i].update));
+  }
+  REQUIRE(a.episodes.size() == b.episodes.size());
+  for (std::size_t i = 0; i < a.episodes.size(); ++i) {
+    INFO("episode " << i);
+    CHECK(a.episodes[i].set == b.episodes[i].set);
+    CHECK(a.episodes[i].owner == b.episodes[i].owner);
+    CHECK(a.episodes[i].index == b.episodes[i].index);
+    CHECK(a.episodes[i].seed == b.episodes[i].seed);
+    CHECK(a.episodes[i].reason == b.episodes[i].reason);
+    CHECK(a.episodes[i].steps == b.episodes[i].steps);
+    CHECK(a.episodes[i].final_progress == b.episodes[i].final_progress);
+  }
+  CHECK(SameBits(a.run.definition.base_policy->weights(), b.run.definition.base_policy->weights()));
+}
+
+std::string ReadFile(const std::filesystem::path& path) {
+  std::ifstream in(path, std::ios::binary);
+  return std::string(std::istreambuf_iterator<char>(in), {});
+}
+
+TEST_CASE("optimize stores a run that report-style reads back", "[integration][optimize]") {
+  TempDir dir;
+  const CliOutcome outcome = RunCli(dir, kShortRun + " --format json");
+  INFO(outcome.err);
+  REQUIRE(outcome.exit_code == 0);
+  const auto json = nlohmann::json::parse(outcome.out);
+  CHECK(json["ending"] == "finished");
+  CHECK(json["trials"] == 12);
+  CHECK(json["training_episodes"] == 48);
+  const RunHistory history = Load(dir, "short");
+  CHECK(history.run.status == RunStatus::kFinished);
+  CHECK(history.trials.size() == 12);
+  CHECK(json["base"]["successes"] == history.evaluations[0].successes);
+  // The same command again: already finished, exit 0, nothing changes.
+  const std::string before = ReadFile(dir / "runs.db");
+  const CliOutcome again = RunCli(dir, kShortRun);
+  CHECK(again.exit_code == 0);
+  CHECK(again.out.find("already finished") != std::string::npos);
+  const CliOutcome resumed = RunCli(dir, "resume --run short");
+  CHECK(resumed.exit_code == 0);
+  CHECK(resumed.out.find("already finished") != std::string::npos);
+  CHECK(Load(dir, "short").episodes.size() == history.episodes.size());
+}
+
+// Episodes stored for run "short" in dir/runs.db (-1 without the run).
+// A database still being created (empty, no schema yet) counts as no run.
+int StoredEpisodes(const TempDir& dir) {
+  if (!std::filesystem::exists(dir / "runs.db")) return -1;
+  try {
+    auto store = OpenSqliteTrialStore(
+        {.path = dir / "runs.db", .access = SqliteTrialStoreOptions::Access::kReadOnly});
+    if (!store->FindRun("short")) return -1;
+    return static_cast<int>(store->LoadHistory("short").episodes.size());
+  } catch (const TrialStoreError&) {
+    return -1;
+  }
+}
+
+TEST_CASE("kill -9 at 20 random moments loses and repeats nothing",
+          "[integration][optimize][reliability]") {
+  const std::string run =
+      "optimize --task drawer --episodes 96 --eval-episodes 4 --deep-eval-episodes 8 "
+      "--demo-count 6 --seed 3 --run short --threads 2";
+  TempDir reference_dir;
+  REQUIRE(RunCli(reference_dir, run).exit_code == 0);
+  const RunHistory reference = Load(reference_dir, "short");
+
+  // Each process is killed a random 0-40 ms after it has stored its first
+  // episode (or during start-up, before the run exists), so every kill lands
+  // somewhere in the middle of the run: in an episode, a commit, an ask or a
+  // tell, whatever the machine's speed.
+  TempDir dir;
+  RandomEngine rng(20261214);
+  int kills = 0;
+  for (int attempt = 0; kills < 20 && attempt < 200; ++attempt) {
+    const int before = StoredEpisodes(dir);
+    const pid_t pid =
+        Spawn(dir, before < 0 ? run : "resume --run short --threads 2", "attempt.log");
+    int status = 0;
+    bool exited = false;
+    for (int poll = 0; poll < 2000 && !exited && StoredEpisodes(dir) <= before; ++poll) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      exited = waitpid(pid, &status, WNOHANG) == pid;
+    }
+    if (!exited) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(UniformIndex(rng, 41)));
+      kill(pid, SIGKILL);
+      waitpid(pid, &status, 0);
+    }
+    INFO(ReadFile(dir / "attempt.log"));
+    REQUIRE(((WIFSIGNALED(status) && WTERMSIG(status) == SIGKILL) ||
+             (WIFEXITED(status) && WEXITSTATUS(status) == 0)));
+    if (WIFEXITED(status)) break;  // finished on its own
+    ++kills;
+  }
+  CHECK(kills >= 20);
+  CHECK(Load(dir, "short").run.status != RunStatus::kFinished);
+  const CliOutcome last = RunCli(dir, "resume --run short");
+  INFO(last.err);
+  REQUIRE(last.exit_code == 0);
+  const RunHistory after = Load(dir, "short");
+  RequireSameHistory(reference, after);
+  CHECK(after.run.status == RunStatus::kFinished);
+}
+
+TEST_CASE("SIGINT stops after the running episodes and prints the resume command",
+          "[integration][optimize]") {
+  TempDir dir;
+  const pid_t pid = Spawn(dir, kShortRun + " --threads 1", "run.log");
+  // Wait until the run has stored something, then interrupt.
+  for (int i = 0; i < 400; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    if (ReadFile(dir / "run.log").find("trial 0") != std::string::npos) break;
+  }
+  kill(pid, SIGINT);
+  const int code = Wait(pid);
+  const std::string log = ReadFile(dir / "run.log");
+  INFO(log);
+  if (code == 0) {
+    SUCCEED("the run finished before the signal arrived");
+    return;
+  }
+  CHECK(code == 130);
+  CHECK(log.find("bopt-gmm resume --db runs.db --run short") != std::string::npos);
+  CHECK(Load(dir, "short").run.status == RunStatus::kInterrupted);
+  REQUIRE(RunCli(dir, "resume --run short").exit_code == 0);
+  CHECK(Load(dir, "short").run.status == RunStatus::kFinished);
+}
+
+TEST_CASE("a different configuration under the same name is refused with the difference",
+          "[integration][optimize]") {
+  TempDir dir;
+  REQUIRE(RunCli(dir, kShortRun).exit_code == 0);
+  const std::string before = ReadFile(dir / "runs.db");
+  const CliOutcome changed = RunCli(
+      dir,
+      "optimize --task drawer --episodes 48 --eval-episodes 8 --deep-eval-episodes 8 "
+      "--demo-count 6 --seed 3 --run short");
+  INFO(changed.err);
+  CHECK(changed.exit_code == 1);
+  CHECK(changed.err.find("eval_episodes: stored '4', requested '8'") != std::string::npos);
+  CHECK(ReadFile(dir / "runs.db") == before);
+}
+
+TEST_CASE("a second writer of a run is refused while the first runs", "[integration][optimize]") {
+  TempDir dir;
+  const pid_t first =
+      Spawn(dir, "optimize --task drawer --episodes 400 --eval-episodes 8 --demo-count 6 --run long",
+            "first.log");
+  // Wait until the first process has created the run and started episodes.
+  bool running = false;
+  for (int i = 0; i < 500 && !running; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    running = std::filesystem::exists(dir / "runs.db") &&
+              ReadFile(dir / "first.log").find("base policy") != std::string::npos;
+  }
+  const CliOutcome second = RunCli(dir, "resume --run long");
+  kill(first, SIGKILL);
+  Wait(first);
+  REQUIRE(running);
+  INFO(second.err);
+  CHECK(second.exit_code == 1);
+  CHECK(second.err.find("pid " + std::to_string(first)) != std::string::npos);
+  // After the crash the lock is gone, and the run continues.
+  const CliOutcome after = RunCli(dir, "resume --run long --format json");
+  CHECK(after.exit_code == 0);
+}
+
+TEST_CASE("bad databases are refused before any episode and left unchanged",
+          "[integration][optimize]") {
+  TempDir dir;
+  SECTION("not a database") {
+    {
+      std::ofstream(dir / "runs.db") << "this is not a database, it is a shopping list\n";
+    }
+    const std::string before = ReadFile(dir / "runs.db");
+    const CliOutcome outcome = RunCli(dir, kShortRun);
+    INFO(outcome.err);
+    CHECK(outcome.exit_code == 1);
+    CHECK(outcome.err.find("runs.db") != std::string::npos);
+    CHECK(ReadFile(dir / "runs.db") == before);
+  }
+  SECTION("resume of an unknown run names the known ones") {
+    REQUIRE(RunCli(dir,
+                   "optimize --task drawer --episodes 8 --eval-episodes 4 --deep-eval-episodes 4 "
+                   "--demo-count 6 --run short")
+                .exit_code == 0);
+    const CliOutcome outcome = RunCli(dir, "resume --run nope");
+    CHECK(outcome.exit_code == 1);
+    CHECK(outcome.err.find("no run named 'nope'") != std::string::npos);
+    CHECK(outcome.err.find("short") != std::string::npos);
+  }
+}
+
+TEST_CASE("graph prints the component graph in DOT", "[integration][optimize]") {
+  TempDir dir;
+  const CliOutcome outcome = RunCli(dir, "graph");
+  REQUIRE(outcome.exit_code == 0);
+  for (const char* node : {"trial-store:sqlite", "environment:mujoco", "optimize", "base-policy",
+                           "signal-handler", "progress", "thread-pool", "clock", "logger"}) {
+    CHECK(outcome.out.find(node) != std::string::npos);
+  }
+  CHECK(outcome.out.find("digraph") != std::string::npos);
+}
+
+}  // namespace
+}  // namespace boptgmm::testing
