@@ -27,22 +27,10 @@
 #include "boptgmm/domain/optimizer/optimizer.h"
 #include "boptgmm/domain/random.h"
 #include "boptgmm/domain/update_space.h"
-#include "boptgmm/infrastructure/thread_pool.h"
+#include "boptgmm/infrastructure/thread_pool_executor.h"
 
 namespace boptgmm::bench {
 namespace {
-
-class CalibrationExecutor final : public ParallelExecutor {
- public:
-  explicit CalibrationExecutor(int workers) : pool_(workers) {}
-
- private:
-  int DoNumWorkers() const override { return pool_.num_workers(); }
-  void DoForEach(int count, const std::function<void(int, int)>& task) override {
-    pool_.ForEach(count, task);
-  }
-  ThreadPool pool_;
-};
 
 struct Args {
   std::string task;
@@ -281,7 +269,7 @@ int RunCalibrate(int argc, char** argv) {
     *range = {std::atof(bounds[0].c_str()), std::atof(bounds[1].c_str())};
   }
   const auto factory = MakeMujocoEnvironmentFactory(config);
-  CalibrationExecutor executor(args.threads);
+  ThreadPoolExecutor executor(args.threads);
 
   // Demonstrations, as `bopt-gmm demos`: failed attempts are skipped.
   ScriptedDemonstratorOptions operator_options = DefaultDemonstratorOptions(args.task);

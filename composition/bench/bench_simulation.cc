@@ -16,22 +16,10 @@
 #include "bench_commands.h"
 #include "boptgmm/adapters/mujoco/mujoco_tasks.h"
 #include "boptgmm/application/episodes.h"
-#include "boptgmm/infrastructure/thread_pool.h"
+#include "boptgmm/infrastructure/thread_pool_executor.h"
 
 namespace boptgmm::bench {
 namespace {
-
-class PoolExecutor final : public ParallelExecutor {
- public:
-  explicit PoolExecutor(int workers) : pool_(workers) {}
-
- private:
-  int DoNumWorkers() const override { return pool_.num_workers(); }
-  void DoForEach(int count, const std::function<void(int, int)>& task) override {
-    pool_.ForEach(count, task);
-  }
-  ThreadPool pool_;
-};
 
 }  // namespace
 
@@ -79,7 +67,7 @@ int RunSimulation(int argc, char** argv) {
     const double period = factory->info().control_period.count();
     const int substeps = factory->info().simulation_substeps;
     for (int threads : thread_counts) {
-      PoolExecutor executor(threads);
+      ThreadPoolExecutor executor(threads);
       // Warm-up: page in the model and build the per-worker environments' caches.
       RunEpisodes(*factory, demonstrators, EpisodeSeeds(1, threads), executor);
       const std::clock_t cpu_start = std::clock();

@@ -8,6 +8,7 @@
 #include "boptgmm/adapters/mujoco/mujoco_tasks.h"
 #include "boptgmm/application/episodes.h"
 #include "cli.h"
+#include "boptgmm/infrastructure/thread_pool_executor.h"
 #include "simulation_commands.h"
 
 namespace boptgmm::cli {

@@ -26,7 +26,7 @@
 #include "boptgmm/infrastructure/signals.h"
 #include "cli.h"
 #include "optimize_commands.h"
-#include "simulation_commands.h"
+#include "boptgmm/infrastructure/thread_pool_executor.h"
 
 namespace boptgmm::cli {
 namespace {

@@ -13,7 +13,7 @@
 #include "boptgmm/adapters/mujoco/mujoco_tasks.h"
 #include "boptgmm/application/episodes.h"
 #include "boptgmm/domain/random.h"
-#include "boptgmm/infrastructure/thread_pool.h"
+#include "boptgmm/infrastructure/thread_pool_executor.h"
 
 namespace boptgmm {
 namespace {
@@ -51,18 +51,6 @@ class WaypointController final : public EpisodeController {
   std::vector<Eigen::Vector3d> waypoints_;
   Eigen::Vector3d final_velocity_;
   std::size_t next_ = 0;
-};
-
-class PoolExecutor final : public ParallelExecutor {
- public:
-  explicit PoolExecutor(int workers) : pool_(workers) {}
-
- private:
-  int DoNumWorkers() const override { return pool_.num_workers(); }
-  void DoForEach(int count, const std::function<void(int, int)>& task) override {
-    pool_.ForEach(count, task);
-  }
-  ThreadPool pool_;
 };
 
 std::string ReadFile(const std::filesystem::path& path) {
@@ -346,7 +334,7 @@ TEST_CASE("Episode outcomes do not depend on the number of threads", "[adapters]
     const ControllerFactory demonstrators = [&] { return MakeScriptedDemonstrator(parameters); };
     const std::vector<std::uint64_t> seeds = EpisodeSeeds(17, 6);
     SerialExecutor serial;
-    PoolExecutor pool(2);
+    ThreadPoolExecutor pool(2);
     const auto one = RunEpisodes(*factory, demonstrators, seeds, serial, {.record_trajectory = true});
     const auto two = RunEpisodes(*factory, demonstrators, seeds, pool, {.record_trajectory = true});
     REQUIRE(one.size() == two.size());

@@ -14,7 +14,7 @@
 #include "boptgmm/domain/errors.h"
 #include "boptgmm/domain/gmm.h"
 #include "boptgmm/domain/random.h"
-#include "boptgmm/infrastructure/thread_pool.h"
+#include "boptgmm/infrastructure/thread_pool_executor.h"
 
 namespace boptgmm {
 namespace {
@@ -91,19 +91,6 @@ class ConstantController final : public EpisodeController {
   void DoBegin(std::uint64_t, const Observation&) override {}
   Eigen::Vector3d DoCommand(const Observation&) noexcept override { return v_; }
   Eigen::Vector3d v_;
-};
-
-// A pool behind the ParallelExecutor port (composition does the same).
-class PoolExecutor final : public ParallelExecutor {
- public:
-  explicit PoolExecutor(int workers) : pool_(workers) {}
-
- private:
-  int DoNumWorkers() const override { return pool_.num_workers(); }
-  void DoForEach(int count, const std::function<void(int, int)>& task) override {
-    pool_.ForEach(count, task);
-  }
-  ThreadPool pool_;
 };
 
 // ṡ = 0.5 (g − s) towards g = (2, 0, 0): reaches x = 1 from x ∈ [0, 0.5]
@@ -184,7 +171,7 @@ TEST_CASE("EvaluatePolicy gives the same outcomes for any worker count", "[appli
   CHECK(lengths.size() > 1u);  // outcomes really depend on the seed
 
   for (int workers : {2, 3}) {
-    PoolExecutor pool(workers);
+    ThreadPoolExecutor pool(workers);
     const EvaluationSummary parallel = EvaluatePolicy(policy, factory, seeds, pool);
     REQUIRE(parallel.outcomes.size() == reference.outcomes.size());
     for (std::size_t i = 0; i < seeds.size(); ++i) {

@@ -13,13 +13,15 @@
 
 #include "boptgmm/application/optimize_run.h"
 #include "boptgmm/domain/random.h"
-#include "boptgmm/infrastructure/thread_pool.h"
+#include "boptgmm/infrastructure/thread_pool_executor.h"
 #include "fake_trial_store.h"
+#include "support/run_history_checks.h"
 
 namespace boptgmm {
 namespace {
 
 using testing::InMemoryTrialStore;
+using testing::RequireSameOutcomes;
 
 // A point that moves by v·dt from a seed-drawn start; success when x >= 1
 // within the horizon. A policy whose attractor lies further out reaches it
@@ -182,18 +184,6 @@ class CrashingStore final : public TrialStore {
   int writes_ = 0;
 };
 
-class PoolExecutor final : public ParallelExecutor {
- public:
-  explicit PoolExecutor(int workers) : pool_(workers) {}
-
- private:
-  int DoNumWorkers() const override { return pool_.num_workers(); }
-  void DoForEach(int count, const std::function<void(int, int)>& task) override {
-    pool_.ForEach(count, task);
-  }
-  ThreadPool pool_;
-};
-
 OptimizeRequest SmallRequest(OptimizationMethod method = OptimizationMethod::kBayesian) {
   OptimizeRequest request;
   request.run = "reach-1";
@@ -227,51 +217,11 @@ struct Harness {
       : executor(workers), stop(stop_after),
         run(OptimizePorts{store, factory, executor, clock, stop, stop}) {}
   ReachFactory factory;
-  PoolExecutor executor;
+  ThreadPoolExecutor executor;
   SystemlessClock clock;
   StopAfterEpisodes stop;
   OptimizeRun run;
 };
-
-bool Same(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  return a.rows() == b.rows() && a.cols() == b.cols() &&
-         std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
-}
-
-// Everything a resume must reproduce (durations and statuses aside).
-void RequireSameHistory(const RunHistory& a, const RunHistory& b) {
-  REQUIRE(a.trials.size() == b.trials.size());
-  for (std::size_t i = 0; i < a.trials.size(); ++i) {
-    INFO("trial " << i);
-    CHECK(a.trials[i].number == b.trials[i].number);
-    CHECK(Same(a.trials[i].update, b.trials[i].update));
-    CHECK(a.trials[i].status == b.trials[i].status);
-    CHECK(a.trials[i].successes == b.trials[i].successes);
-    CHECK(std::memcmp(&a.trials[i].cost, &b.trials[i].cost, sizeof(double)) == 0);
-  }
-  REQUIRE(a.evaluations.size() == b.evaluations.size());
-  for (std::size_t i = 0; i < a.evaluations.size(); ++i) {
-    INFO("evaluation " << i);
-    CHECK(a.evaluations[i].trial == b.evaluations[i].trial);
-    CHECK(Same(a.evaluations[i].update, b.evaluations[i].update));
-    CHECK(a.evaluations[i].training_episodes == b.evaluations[i].training_episodes);
-    CHECK(a.evaluations[i].successes == b.evaluations[i].successes);
-    CHECK(a.evaluations[i].status == b.evaluations[i].status);
-  }
-  REQUIRE(a.episodes.size() == b.episodes.size());
-  for (std::size_t i = 0; i < a.episodes.size(); ++i) {
-    INFO("episode " << i);
-    CHECK(a.episodes[i].set == b.episodes[i].set);
-    CHECK(a.episodes[i].owner == b.episodes[i].owner);
-    CHECK(a.episodes[i].index == b.episodes[i].index);
-    CHECK(a.episodes[i].seed == b.episodes[i].seed);
-    CHECK(a.episodes[i].reason == b.episodes[i].reason);
-    CHECK(a.episodes[i].steps == b.episodes[i].steps);
-    CHECK(std::memcmp(&a.episodes[i].final_progress, &b.episodes[i].final_progress,
-                      sizeof(double)) == 0);
-    CHECK(Same(a.episodes[i].positions, b.episodes[i].positions));
-  }
-}
 
 RunHistory Uninterrupted(const OptimizeRequest& request, int workers = 1) {
   InMemoryTrialStore store;
@@ -351,7 +301,7 @@ TEST_CASE("the optimiser improves the reach policy's held-out success", "[applic
 
 TEST_CASE("results do not depend on the number of workers", "[application][optimize]") {
   const OptimizeRequest request = SmallRequest();
-  RequireSameHistory(Uninterrupted(request, 1), Uninterrupted(request, 3));
+  RequireSameOutcomes(Uninterrupted(request, 1), Uninterrupted(request, 3));
 }
 
 TEST_CASE("a run interrupted after any episode resumes bit-identically",
@@ -376,7 +326,7 @@ TEST_CASE("a run interrupted after any episode resumes bit-identically",
     CHECK(resumed.ending == RunEnding::kFinished);
     CHECK(resumed.resumed);
     CHECK(resumed.episodes_run == total - (total - resumed.episodes_run));
-    RequireSameHistory(reference, store.LoadHistory("reach-1"));
+    RequireSameOutcomes(reference, store.LoadHistory("reach-1"));
   }
 }
 
@@ -397,7 +347,7 @@ TEST_CASE("a run that crashed at any write resumes bit-identically",
     // came before it was created).
     const OptimizeOutcome outcome = second.run.Run(request);
     CHECK(outcome.ending == RunEnding::kFinished);
-    RequireSameHistory(reference, store.LoadHistory("reach-1"));
+    RequireSameOutcomes(reference, store.LoadHistory("reach-1"));
   }
 }
 
@@ -549,7 +499,7 @@ TEST_CASE("the online-GMM baseline refits on successful rollouts and resumes",
   }
   Harness second(store);
   CHECK(second.run.Resume("reach-1", request.demonstrations).ending == RunEnding::kFinished);
-  RequireSameHistory(reference, store.LoadHistory("reach-1"));
+  RequireSameOutcomes(reference, store.LoadHistory("reach-1"));
 
   OptimizeRequest other = request;
   other.demonstrations.pop_back();

@@ -21,6 +21,7 @@
 #include "boptgmm/adapters/sqlite/sqlite_trial_store.h"
 #include "boptgmm/domain/random.h"
 #include "integration/run_cli.h"
+#include "support/run_history_checks.h"
 
 namespace boptgmm::testing {
 namespace {
@@ -70,42 +71,6 @@ RunHistory Load(const TempDir& dir, const std::string& run) {
   auto store = OpenSqliteTrialStore(
       {.path = dir / "runs.db", .access = SqliteTrialStoreOptions::Access::kReadOnly});
   return store->LoadHistory(run);
-}
-
-bool SameBits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  return a.rows() == b.rows() && a.cols() == b.cols() &&
-         std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
-}
-
-void RequireSameHistory(const RunHistory& a, const RunHistory& b) {
-  REQUIRE(a.trials.size() == b.trials.size());
-  for (std::size_t i = 0; i < a.trials.size(); ++i) {
-    INFO("trial " << i);
-    CHECK(SameBits(a.trials[i].update, b.trials[i].update));
-    CHECK(a.trials[i].status == b.trials[i].status);
-    CHECK(a.trials[i].successes == b.trials[i].successes);
-    CHECK(a.trials[i].cost == b.trials[i].cost);
-  }
-  REQUIRE(a.evaluations.size() == b.evaluations.size());
-  for (std::size_t i = 0; i < a.evaluations.size(); ++i) {
-    INFO("evaluation " << i);
-    CHECK(a.evaluations[i].trial == b.evaluations[i].trial);
-    CHECK(a.evaluations[i].training_episodes == b.evaluations[i].training_episodes);
-    CHECK(a.evaluations[i].successes == b.evaluations[i].successes);
-    CHECK(SameBits(a.evaluations[i].update, b.evaluations[i].update));
-  }
-  REQUIRE(a.episodes.size() == b.episodes.size());
-  for (std::size_t i = 0; i < a.episodes.size(); ++i) {
-    INFO("episode " << i);
-    CHECK(a.episodes[i].set == b.episodes[i].set);
-    CHECK(a.episodes[i].owner == b.episodes[i].owner);
-    CHECK(a.episodes[i].index == b.episodes[i].index);
-    CHECK(a.episodes[i].seed == b.episodes[i].seed);
-    CHECK(a.episodes[i].reason == b.episodes[i].reason);
-    CHECK(a.episodes[i].steps == b.episodes[i].steps);
-    CHECK(a.episodes[i].final_progress == b.episodes[i].final_progress);
-  }
-  CHECK(SameBits(a.run.definition.base_policy->weights(), b.run.definition.base_policy->weights()));
 }
 
 std::string ReadFile(const std::filesystem::path& path) {
@@ -194,7 +159,7 @@ TEST_CASE("kill -9 at 20 random moments loses and repeats nothing",
   INFO(last.err);
   REQUIRE(last.exit_code == 0);
   const RunHistory after = Load(dir, "short");
-  RequireSameHistory(reference, after);
+  RequireSameOutcomes(reference, after);
   CHECK(after.run.status == RunStatus::kFinished);
 }
 
