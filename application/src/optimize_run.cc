@@ -76,6 +76,30 @@ TrialTally Tally(const std::vector<EpisodeRecord>& records) {
   return tally;
 }
 
+// The online-GMM refit after batch `batch`: EM on the demonstrations plus
+// the successful rollouts (object-frame positions at the control period),
+// seeded by RefitSeed; nullopt when EM fails numerically.
+std::optional<Gmm> RefitOnline(const OptimizeSettings& settings, int state_dim,
+                               const std::vector<Demonstration>& demos,
+                               const std::vector<Eigen::MatrixXd>& rollouts, int batch,
+                               double period) {
+  std::vector<Demonstration> data = demos;
+  for (const Eigen::MatrixXd& positions : rollouts) {
+    Demonstration demo;
+    demo.times = Eigen::VectorXd::LinSpaced(positions.rows(), 0.0,
+                                            period * static_cast<double>(positions.rows() - 1));
+    demo.positions = positions;
+    data.push_back(std::move(demo));
+  }
+  try {
+    RandomEngine rng(RefitSeed(settings.seed, batch));
+    return FitGmm(BuildTrainingRows(data, settings.refit_rows), state_dim, settings.refit_em, rng)
+        .gmm;
+  } catch (const NumericalError&) {
+    return std::nullopt;
+  }
+}
+
 // Carries one call's state through the run's step sequence.
 class Driver {
  public:
@@ -406,21 +430,10 @@ class Driver {
       // Refit on the demonstrations and every successful rollout so far. A
       // refit that fails numerically keeps the current model.
       const auto begin = ports_.clock.Monotonic();
-      std::vector<Demonstration> data = demos_;
-      const double period = ports_.environments.info().control_period.count();
-      for (const Eigen::MatrixXd& positions : rollouts_) {
-        Demonstration demo;
-        demo.times = Eigen::VectorXd::LinSpaced(positions.rows(), 0.0,
-                                                period * static_cast<double>(positions.rows() - 1));
-        demo.positions = positions;
-        data.push_back(std::move(demo));
-      }
-      try {
-        RandomEngine rng(RefitSeed(settings_.seed, number));
-        model = FitGmm(BuildTrainingRows(data, settings_.refit_rows), base_.state_dim(),
-                       settings_.refit_em, rng)
-                    .gmm;
-      } catch (const NumericalError&) {
+      if (std::optional<Gmm> refit =
+              RefitOnline(settings_, base_.state_dim(), demos_, rollouts_, number,
+                          ports_.environments.info().control_period.count())) {
+        model = std::move(*refit);
       }
       optimizer_seconds_ += (ports_.clock.Monotonic() - begin).count();
       const bool last = number + 1 == settings_.max_trials();
@@ -622,6 +635,72 @@ OptimizeOutcome OptimizeRun::Continue(const RunRecord& record,
   Driver driver(ports_, *current, ports_.store.LoadHistory(current->definition.name), demos,
                 resumed);
   return driver.Drive();
+}
+
+int IncumbentEvaluation(const RunHistory& history) {
+  int incumbent = 0;
+  for (const EvaluationRecord& evaluation : history.evaluations) {
+    if (evaluation.status == EvaluationStatus::kComplete) incumbent = evaluation.number;
+  }
+  return incumbent;
+}
+
+Gmm PolicyOfEvaluation(const RunHistory& history, int number,
+                       const std::vector<Demonstration>& demonstrations,
+                       std::chrono::duration<double> control_period) {
+  const RunDefinition& run = history.run.definition;
+  if (!run.base_policy) {
+    throw InvalidArgument("run '" + run.name + "' has no base policy");
+  }
+  const EvaluationRecord* evaluation = nullptr;
+  for (const EvaluationRecord& candidate : history.evaluations) {
+    if (candidate.number == number) evaluation = &candidate;
+  }
+  if (evaluation == nullptr) {
+    throw InvalidArgument("run '" + run.name + "' has no deep evaluation " +
+                          std::to_string(number) + " (it has " +
+                          std::to_string(history.evaluations.size()) + ")");
+  }
+  if (evaluation->trial < 0) return *run.base_policy;
+  const OptimizeSettings settings = SettingsFromConfiguration(run.configuration);
+  if (settings.method == OptimizationMethod::kBayesian) {
+    UpdateResult updated = UpdateSpace(*run.base_policy, settings.update).Apply(evaluation->update);
+    if (!updated.valid()) {
+      throw InvalidArgument("run '" + run.name + "' evaluation " + std::to_string(number) +
+                            ": the stored update is invalid: " + updated.invalid_reason);
+    }
+    return std::move(*updated.gmm);
+  }
+  const auto fingerprint = ConfigurationValue(run.configuration, kFingerprintKey);
+  if (fingerprint && *fingerprint != DemonstrationFingerprint(demonstrations)) {
+    throw RunMismatchError("run '" + run.name + "' refits on demonstrations with fingerprint " +
+                           *fingerprint + ", the given ones have " +
+                           DemonstrationFingerprint(demonstrations));
+  }
+  // The model after batch n is the refit of the last batch <= n whose EM
+  // succeeded (each refit starts afresh from the data), else the base.
+  std::vector<std::vector<Eigen::MatrixXd>> rollouts_by_batch(
+      static_cast<std::size_t>(evaluation->trial + 1));
+  for (const EpisodeRecord& episode : history.episodes) {
+    if (episode.set == EpisodeSet::kTraining && episode.owner <= evaluation->trial &&
+        episode.success() && episode.positions.rows() >= 2) {
+      rollouts_by_batch[static_cast<std::size_t>(episode.owner)].push_back(episode.positions);
+    }
+  }
+  for (int batch = evaluation->trial; batch >= 0; --batch) {
+    std::vector<Eigen::MatrixXd> rollouts;
+    for (int b = 0; b <= batch; ++b) {
+      for (const Eigen::MatrixXd& positions : rollouts_by_batch[static_cast<std::size_t>(b)]) {
+        rollouts.push_back(positions);
+      }
+    }
+    if (std::optional<Gmm> refit = RefitOnline(settings, run.base_policy->state_dim(),
+                                               demonstrations, rollouts, batch,
+                                               control_period.count())) {
+      return std::move(*refit);
+    }
+  }
+  return *run.base_policy;
 }
 
 }  // namespace boptgmm

@@ -1,6 +1,7 @@
 // bopt-gmm evaluate: a policy's success rate on a simulated task.
 
 #include <iostream>
+#include <optional>
 #include <string>
 
 #include "boptgmm/adapters/files/policy_json.h"
@@ -8,6 +9,7 @@
 #include "boptgmm/adapters/mujoco/mujoco_tasks.h"
 #include "boptgmm/application/episodes.h"
 #include "cli.h"
+#include "optimize_commands.h"
 #include "boptgmm/infrastructure/thread_pool_executor.h"
 #include "simulation_commands.h"
 
@@ -16,19 +18,27 @@ namespace {
 
 const CommandInfo kInfo{
     .name = "evaluate",
-    .synopsis = "--task T --policy FILE [--episodes N] [--seed S] [--threads M] [options]",
+    .synopsis = "--task T --policy FILE [--episodes N] [--seed S] [--threads M] [options]\n"
+                "       --run NAME [--db FILE] [--evaluation N] [--episodes N] [--seed S] [options]",
     .summary =
         "Runs the policy (GMR in the object frame) on N randomised episodes of a simulated\n"
         "task (hatch, drawer, door) and prints the success rate with a Wilson 95 % interval,\n"
         "the mean episode length and the end reasons. Episode i uses seed DeriveSeed(S, i), so\n"
-        "the result is the same for every thread count.",
+        "the result is the same for every thread count. With --run, the policy is a stored\n"
+        "run's incumbent (or its deep evaluation N) on the run's task, on fresh episodes.",
 };
 
 po::options_description Options() {
   po::options_description options("Options");
   options.add_options()
-      ("task", po::value<std::string>()->value_name("T")->required(), "hatch, drawer or door")
-      ("policy", po::value<std::string>()->value_name("FILE")->required(), "policy JSON")
+      ("task", po::value<std::string>()->value_name("T"), "hatch, drawer or door")
+      ("policy", po::value<std::string>()->value_name("FILE"), "policy JSON")
+      ("run", po::value<std::string>()->value_name("NAME"),
+       "evaluate this stored run's incumbent instead of --policy")
+      ("db", po::value<std::string>()->value_name("FILE")->default_value("runs.db"),
+       "SQLite database of --run (opened read-only)")
+      ("evaluation", po::value<int>()->value_name("N"),
+       "with --run: the policy of deep evaluation N (0: base) instead of the incumbent")
       ("episodes", po::value<int>()->value_name("N")->default_value(200), "episodes to run")
       ("seed", po::value<std::string>()->value_name("S")->default_value("0"), "run seed")
       ("threads", po::value<int>()->value_name("M")->default_value(1),
@@ -56,15 +66,37 @@ int RunEvaluate(int argc, char** argv) {
     const std::uint64_t seed = ParseSeed(Get<std::string>(in, "seed"), "--seed");
     const bool json = IsJsonFormat(Get<std::string>(in, "format"));
 
+    const bool stored_run = in.values.count("run") > 0;
+    if (stored_run == (in.values.count("policy") > 0)) {
+      throw UsageError("give either --policy FILE (with --task) or --run NAME");
+    }
+    std::optional<StoredPolicy> stored;
+    std::string task_name;
+    if (stored_run) {
+      std::optional<int> evaluation;
+      if (in.values.count("evaluation")) evaluation = Get<int>(in, "evaluation");
+      stored = LoadStoredPolicy(Get<std::string>(in, "db"), Get<std::string>(in, "run"),
+                                evaluation, in.log_level);
+      task_name = stored->task;
+      if (in.values.count("task") && Get<std::string>(in, "task") != task_name) {
+        throw UsageError("--task " + Get<std::string>(in, "task") + " differs from the task of run '" +
+                         Get<std::string>(in, "run") + "', " + task_name);
+      }
+    } else {
+      if (!in.values.count("task")) throw UsageError("--task is required with --policy");
+      task_name = Get<std::string>(in, "task");
+    }
     MujocoEnvironmentConfig config;
     try {
-      config.task = DefaultTaskParameters(Get<std::string>(in, "task"));
+      config.task = DefaultTaskParameters(task_name);
     } catch (const InvalidArgument& e) {
       throw UsageError(std::string("--task: ") + e.what());
     }
     if (in.values.count("model")) config.model_path = Get<std::string>(in, "model");
-    const auto store = MakeJsonPolicyStore({.path = Get<std::string>(in, "policy")});
-    const GmrPolicy policy(store->Load().gmm);
+    const GmrPolicy policy(stored ? *stored->gmm
+                                  : MakeJsonPolicyStore({.path = Get<std::string>(in, "policy")})
+                                        ->Load()
+                                        .gmm);
     const auto factory = MakeMujocoEnvironmentFactory(config);
     ThreadPoolExecutor executor(threads);
 

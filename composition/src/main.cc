@@ -29,6 +29,7 @@ constexpr Command kCommands[] = {
      "improve a policy on a simulated task by Bayesian optimisation (the main job)"},
     {"resume", boptgmm::cli::RunResume, "continue a stored run exactly where it stopped"},
     {"graph", boptgmm::cli::RunGraph, "print the optimize command's component graph (DOT)"},
+    {"export", boptgmm::cli::RunExport, "write a stored run's incumbent policy as policy JSON"},
     {"runs", boptgmm::cli::RunListRuns, "list the stored runs with status and progress"},
     {"report", boptgmm::cli::RunReportRuns,
      "base vs. incumbent success, episodes to 80 %, learning curves (table/CSV/JSON/SVG)"},

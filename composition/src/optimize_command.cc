@@ -62,6 +62,16 @@ const CommandInfo kResumeInfo{
         "bit-identically to one never interrupted. A finished run is reported and exits 0.",
 };
 
+const CommandInfo kExportInfo{
+    .name = "export",
+    .synopsis = "--run NAME --out FILE [--db FILE] [--evaluation N]",
+    .summary =
+        "Writes the policy of a stored run's incumbent (or of deep evaluation N; 0 is the base\n"
+        "policy) as a policy JSON file, ready for `bopt-gmm evaluate --policy` or a robot. For\n"
+        "an optimisation run it is the base GMM with the incumbent's update applied; for an\n"
+        "online-gmm run the refit, rebuilt exactly from the stored rollouts.",
+};
+
 const CommandInfo kGraphInfo{
     .name = "graph",
     .synopsis = "[optimize options]",
@@ -531,7 +541,82 @@ int Execute(Plan& plan, const std::optional<OptimizeRequest>& request_template) 
   return kExitSuccess;
 }
 
+// A stored run's plan, read from its configuration (for resume-like use
+// outside a run: export, evaluate).
+Plan PlanOfStoredRun(const RunRecord& record, const std::string& db) {
+  Plan plan;
+  plan.db = db;
+  plan.resume = true;
+  plan.run = record.definition.name;
+  PlanFromStoredRun(record, &plan);
+  return plan;
+}
+
 }  // namespace
+
+StoredPolicy LoadStoredPolicy(const std::string& db, const std::string& run,
+                              std::optional<int> evaluation, LogLevel log_level) {
+  const auto store = OpenSqliteTrialStore(
+      {.path = db, .access = SqliteTrialStoreOptions::Access::kReadOnly});
+  const std::optional<RunRecord> record = store->FindRun(run);
+  if (!record) {
+    std::string known;
+    for (const RunRecord& r : store->ListRuns()) {
+      known += (known.empty() ? "" : ", ") + r.definition.name;
+    }
+    throw ExternalError(db + ": no run named '" + run + "' (runs: " +
+                        (known.empty() ? "none" : known) + ")");
+  }
+  const RunHistory history = store->LoadHistory(run);
+  Plan plan = PlanOfStoredRun(*record, db);
+  Logger log(std::cerr, log_level);
+  MujocoEnvironmentConfig config;
+  config.task = DefaultTaskParameters(plan.task);
+  config.model_path = plan.model_path;
+  const auto environments = MakeMujocoEnvironmentFactory(config);
+  BasePolicy base;
+  if (plan.settings.method == OptimizationMethod::kOnlineGmm) {
+    base = MakeBasePolicy(plan, config, *environments, log);
+  }
+  StoredPolicy stored{.gmm = std::nullopt, .task = plan.task, .evaluation = 0, .description = ""};
+  stored.evaluation = evaluation ? *evaluation : IncumbentEvaluation(history);
+  try {
+    stored.gmm = PolicyOfEvaluation(history, stored.evaluation, base.demonstrations,
+                                    environments->info().control_period);
+  } catch (const InvalidArgument& e) {
+    throw UsageError(std::string("--evaluation: ") + e.what());
+  }
+  stored.description = db + ": run '" + run + "' evaluation " +
+                       std::to_string(stored.evaluation) +
+                       (stored.evaluation == 0 ? " (base policy)" : " (incumbent)");
+  return stored;
+}
+
+int RunExport(int argc, char** argv) {
+  return RunGuarded(kExportInfo.name, [&] {
+    po::options_description options("Options");
+    options.add_options()
+        ("run", po::value<std::string>()->value_name("NAME")->required(), "the stored run")
+        ("out", po::value<std::string>()->value_name("FILE")->required(), "policy JSON to write")
+        ("db", po::value<std::string>()->value_name("FILE")->default_value("runs.db"),
+         "SQLite database of runs (opened read-only)")
+        ("evaluation", po::value<int>()->value_name("N"),
+         "deep evaluation whose policy to export (default: the incumbent)");
+    const Invocation in = Parse(kExportInfo, options, argc, argv);
+    if (in.help_printed) return kExitSuccess;
+    std::optional<int> evaluation;
+    if (in.values.count("evaluation")) evaluation = Get<int>(in, "evaluation");
+    const StoredPolicy stored = LoadStoredPolicy(Get<std::string>(in, "db"),
+                                                 Get<std::string>(in, "run"), evaluation,
+                                                 in.log_level);
+    PolicyDocument document{.gmm = *stored.gmm, .fit = {}, .provenance = CommandProvenance(in)};
+    document.provenance.demo_file = stored.description;
+    const auto out = MakeJsonPolicyStore({.path = Get<std::string>(in, "out")});
+    out->Save(document);
+    std::cout << "wrote " << stored.description << " to " << out->Describe() << "\n";
+    return kExitSuccess;
+  });
+}
 
 int RunOptimize(int argc, char** argv) {
   return RunGuarded(kOptimizeInfo.name, [&] {

@@ -11,6 +11,7 @@
 
 #include <catch2/catch.hpp>
 
+#include "boptgmm/application/episodes.h"
 #include "boptgmm/application/optimize_run.h"
 #include "boptgmm/domain/random.h"
 #include "boptgmm/infrastructure/thread_pool_executor.h"
@@ -536,6 +537,45 @@ TEST_CASE("settings round-trip through the stored configuration", "[application]
   CHECK(DescribeDifference(configuration, configuration).empty());
   CHECK(DescribeDifference(configuration, {}).find("method: stored 'online-gmm', requested "
                                                    "(absent)") != std::string::npos);
+}
+
+}  // namespace
+}  // namespace boptgmm
+
+namespace boptgmm {
+namespace {
+
+// Re-runs a stored deep evaluation with the rebuilt policy: the same seeds
+// must give exactly the stored successes.
+int Reevaluate(const RunHistory& history, int number, const OptimizeRequest& request) {
+  ReachFactory factory;
+  SerialExecutor executor;
+  const Gmm policy = PolicyOfEvaluation(history, number, request.demonstrations,
+                                        factory.info().control_period);
+  std::vector<std::uint64_t> seeds;
+  for (int i = 0; i < request.settings.deep_eval_episodes; ++i) {
+    seeds.push_back(HeldOutEpisodeSeed(request.settings.seed, i));
+  }
+  return EvaluatePolicy(GmrPolicy(policy), factory, seeds, executor).successes;
+}
+
+TEST_CASE("a stored incumbent's policy is rebuilt exactly", "[application][optimize]") {
+  for (const auto method : {OptimizationMethod::kBayesian, OptimizationMethod::kOnlineGmm}) {
+    INFO(ToString(method));
+    OptimizeRequest request = SmallRequest(method);
+    request.settings.training_episodes = 160;
+    const RunHistory history = Uninterrupted(request);
+    const int incumbent = IncumbentEvaluation(history);
+    REQUIRE(incumbent >= 1);
+    CHECK(incumbent == static_cast<int>(history.evaluations.size()) - 1);
+    for (const EvaluationRecord& evaluation : history.evaluations) {
+      INFO("evaluation " << evaluation.number);
+      CHECK(Reevaluate(history, evaluation.number, request) == evaluation.successes);
+    }
+    CHECK_THROWS_WITH(PolicyOfEvaluation(history, 99, request.demonstrations,
+                                         std::chrono::duration<double>(0.1)),
+                      Catch::Contains("no deep evaluation 99"));
+  }
 }
 
 }  // namespace

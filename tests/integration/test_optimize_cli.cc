@@ -252,6 +252,38 @@ TEST_CASE("bad databases are refused before any episode and left unchanged",
   }
 }
 
+TEST_CASE("a stored incumbent is exported and re-evaluated exactly", "[integration][optimize]") {
+  TempDir dir;
+  const std::string run =
+      "optimize --task drawer --episodes 160 --eval-episodes 8 --deep-eval-episodes 8 "
+      "--demo-count 6 --seed 3 --run short";
+  REQUIRE(RunCli(dir, run).exit_code == 0);
+  const RunHistory history = Load(dir, "short");
+  // The held-out seeds of run seed 3 are EpisodeSeeds(DeriveSeed(3, 2), n),
+  // which is what `evaluate --seed DeriveSeed(3, 2)` runs.
+  const std::string held_out = " --episodes 8 --seed " + std::to_string(DeriveSeed(3, 2));
+  for (const EvaluationRecord& evaluation : history.evaluations) {
+    INFO("evaluation " << evaluation.number);
+    const CliOutcome outcome =
+        RunCli(dir, "evaluate --run short --evaluation " + std::to_string(evaluation.number) +
+                        held_out + " --format json");
+    INFO(outcome.err);
+    REQUIRE(outcome.exit_code == 0);
+    CHECK(nlohmann::json::parse(outcome.out)["successes"] == evaluation.successes);
+  }
+  // Export writes the incumbent; evaluating the file gives the same figure.
+  const CliOutcome exported = RunCli(dir, "export --run short --out incumbent.json");
+  INFO(exported.err);
+  REQUIRE(exported.exit_code == 0);
+  const CliOutcome file = RunCli(dir, "evaluate --task drawer --policy incumbent.json" + held_out +
+                                          " --format json");
+  REQUIRE(file.exit_code == 0);
+  CHECK(nlohmann::json::parse(file.out)["successes"] == history.evaluations.back().successes);
+  CheckFails(RunCli(dir, "export --run short --evaluation 42 --out x.json"), 2, "export",
+             "no deep evaluation 42");
+  CheckFails(RunCli(dir, "evaluate --run nope"), 1, "evaluate", "no run named 'nope'");
+}
+
 TEST_CASE("graph prints the component graph in DOT", "[integration][optimize]") {
   TempDir dir;
   const CliOutcome outcome = RunCli(dir, "graph");

@@ -13,6 +13,7 @@
 /// resumed simulated run is bit-identical to one never interrupted, and no
 /// stored episode is run twice.
 
+#include <chrono>
 #include <optional>
 #include <string>
 #include <vector>
@@ -130,6 +131,22 @@ class OptimizeRun {
 
   OptimizePorts ports_;
 };
+
+/// The number of a stored run's incumbent: its last complete deep evaluation
+/// (0, the base policy, when no incumbent has been evaluated).
+int IncumbentEvaluation(const RunHistory& history);
+
+/// The policy a stored run deep-evaluated as evaluation `number`: the base
+/// policy for the base evaluation; for kBayesian the base with the stored
+/// update applied; for kOnlineGmm the refit after the evaluation's batch,
+/// rebuilt bit-identically from the stored rollouts and `demonstrations`
+/// (the run's own, checked by fingerprint) with `control_period` between
+/// rollout samples.
+/// @throws InvalidArgument when the run has no such evaluation.
+/// @throws RunMismatchError for other demonstrations than the run's.
+Gmm PolicyOfEvaluation(const RunHistory& history, int number,
+                       const std::vector<Demonstration>& demonstrations,
+                       std::chrono::duration<double> control_period);
 
 /// A fingerprint of demonstrations' exact values (64-bit FNV-1a, hex), which
 /// a kOnlineGmm run records to refuse resuming on other demonstrations.
