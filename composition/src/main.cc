@@ -18,21 +18,21 @@ struct Command {
 };
 
 constexpr Command kCommands[] = {
-    {"quickstart", boptgmm::cli::RunQuickstart,
-     "generate synthetic demos, fit a policy, roll it out (start here)"},
-    {"fit", boptgmm::cli::RunFit, "fit a GMM policy to demonstrations (CSV) by EM"},
-    {"predict", boptgmm::cli::RunPredict, "evaluate a policy's velocities at points (CSV)"},
-    {"inspect", boptgmm::cli::RunInspect, "show a policy's weights, means and stability"},
-    {"demos", boptgmm::cli::RunDemos, "record scripted demonstrations of a simulated task (CSV)"},
-    {"evaluate", boptgmm::cli::RunEvaluate, "success rate of a policy on a simulated task"},
     {"optimize", boptgmm::cli::RunOptimize,
-     "improve a policy on a simulated task by Bayesian optimisation (the main job)"},
+     "improve a policy on a simulated task by Bayesian optimisation (start here)"},
     {"resume", boptgmm::cli::RunResume, "continue a stored run exactly where it stopped"},
-    {"graph", boptgmm::cli::RunGraph, "print the optimize command's component graph (DOT)"},
-    {"export", boptgmm::cli::RunExport, "write a stored run's incumbent policy as policy JSON"},
     {"runs", boptgmm::cli::RunListRuns, "list the stored runs with status and progress"},
     {"report", boptgmm::cli::RunReportRuns,
      "base vs. incumbent success, episodes to 80 %, learning curves (table/CSV/JSON/SVG)"},
+    {"export", boptgmm::cli::RunExport, "write a stored run's incumbent policy as policy JSON"},
+    {"evaluate", boptgmm::cli::RunEvaluate, "success rate of a policy on a simulated task"},
+    {"demos", boptgmm::cli::RunDemos, "record scripted demonstrations of a simulated task (CSV)"},
+    {"graph", boptgmm::cli::RunGraph, "print the optimize command's component graph (DOT)"},
+    {"quickstart", boptgmm::cli::RunQuickstart,
+     "synthetic demos, fit a policy, roll it out (no simulator; a second)"},
+    {"fit", boptgmm::cli::RunFit, "fit a GMM policy to demonstrations (CSV) by EM"},
+    {"predict", boptgmm::cli::RunPredict, "evaluate a policy's velocities at points (CSV)"},
+    {"inspect", boptgmm::cli::RunInspect, "show a policy's weights, means and stability"},
 };
 
 void PrintUsage(std::ostream& out) {
