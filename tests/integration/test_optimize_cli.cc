@@ -2,6 +2,7 @@
 // random moments, resume, and the refusals that protect stored runs.
 
 #include <signal.h>
+#include <grp.h>
 #include <sys/types.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -282,6 +283,82 @@ TEST_CASE("a stored incumbent is exported and re-evaluated exactly", "[integrati
   CheckFails(RunCli(dir, "export --run short --evaluation 42 --out x.json"), 2, "export",
              "no deep evaluation 42");
   CheckFails(RunCli(dir, "evaluate --run nope"), 1, "evaluate", "no run named 'nope'");
+}
+
+// Runs bopt-gmm as uid/gid 65534 when root (root ignores file permissions),
+// returning its exit code and stderr. Skips (returns -1) when privileges
+// cannot be dropped.
+int RunAsNobody(const TempDir& dir, const std::string& args, std::string* err) {
+  // The child may write only here, not in `dir`.
+  const std::filesystem::path logs = dir / "logs";
+  std::filesystem::create_directories(logs);
+  std::filesystem::permissions(logs, std::filesystem::perms::all);
+  const pid_t pid = fork();
+  if (pid == 0) {
+    if (geteuid() == 0 &&
+        (setgroups(0, nullptr) != 0 || setgid(65534) != 0 || setuid(65534) != 0)) {
+      _exit(99);
+    }
+    const std::string command = "cd '" + dir.path().string() + "' && '" + kBoptGmmBinary + "' " +
+                                args + " > /dev/null 2> '" + (logs / "nobody.err").string() + "'";
+    const int status = std::system(command.c_str());
+    _exit(WIFEXITED(status) ? WEXITSTATUS(status) : 98);
+  }
+  const int code = Wait(pid);
+  if (code == 99) return -1;
+  *err = ReadFile(logs / "nobody.err");
+  return code;
+}
+
+TEST_CASE("a newer schema and a read-only database are refused and left unchanged",
+          "[integration][optimize]") {
+  TempDir dir;
+  REQUIRE(RunCli(dir,
+                 "optimize --task drawer --episodes 8 --eval-episodes 4 --deep-eval-episodes 4 "
+                 "--demo-count 6 --run short")
+              .exit_code == 0);
+  SECTION("newer schema") {
+    {
+      std::fstream file(dir / "runs.db", std::ios::in | std::ios::out | std::ios::binary);
+      // The schema version is SQLite's user_version: 4 big-endian bytes at 60.
+      file.seekp(60);
+      const char version[4] = {0, 0, 0, 9};
+      file.write(version, 4);
+    }
+    const std::string before = ReadFile(dir / "runs.db");
+    for (const char* args : {"resume --run short", "runs", "optimize --episodes 8 --run other"}) {
+      INFO(args);
+      const CliOutcome outcome = RunCli(dir, args);
+      CHECK(outcome.exit_code == 1);
+      CHECK(outcome.err.find("newer bopt-gmm (schema 9") != std::string::npos);
+      CHECK(ReadFile(dir / "runs.db") == before);
+    }
+  }
+  SECTION("read-only file") {
+    // Let the unprivileged child into the directory, not at the file.
+    std::filesystem::permissions(dir.path(), std::filesystem::perms::owner_all |
+                                                 std::filesystem::perms::group_read |
+                                                 std::filesystem::perms::group_exec |
+                                                 std::filesystem::perms::others_read |
+                                                 std::filesystem::perms::others_exec);
+    std::filesystem::permissions(dir / "runs.db", std::filesystem::perms::owner_read |
+                                                      std::filesystem::perms::group_read |
+                                                      std::filesystem::perms::others_read);
+    const std::string before = ReadFile(dir / "runs.db");
+    std::string err;
+    const int code = RunAsNobody(dir, "resume --run short", &err);
+    if (code == -1) {
+      WARN("cannot drop privileges; read-only case not run");
+      return;
+    }
+    INFO(err);
+    CHECK(code == 1);
+    CHECK(err.find("runs.db") != std::string::npos);
+    CHECK(err.find("read-only") != std::string::npos);
+    CHECK(ReadFile(dir / "runs.db") == before);
+    // Reading still works: the report needs no write access.
+    CHECK(RunAsNobody(dir, "runs", &err) == 0);
+  }
 }
 
 TEST_CASE("graph prints the component graph in DOT", "[integration][optimize]") {
