@@ -18,6 +18,7 @@
 
 #include <array>
 #include <chrono>
+#include <cstdio>
 #include <filesystem>
 #include <cmath>
 #include <functional>
@@ -634,6 +635,62 @@ TEST_CASE("SqliteTrialStore uses WAL and the requested synchronous mode", "[adap
   RawDb raw(path);
   CHECK(raw.Int("SELECT count(*) FROM pragma_journal_mode WHERE journal_mode = 'wal'") == 1);
   CHECK(fs::exists(path.string() + "-wal"));
+}
+
+}  // namespace
+}  // namespace boptgmm
+
+namespace boptgmm {
+namespace {
+
+TEST_CASE("SqliteTrialStore run lock is shared by every spelling of the path",
+          "[adapters][sqlite]") {
+  const TempDir dir;
+  const fs::path path = dir / "runs.db";
+  fs::create_directories(dir / "sub");
+  fs::create_symlink(path, dir / "link.db");
+  const auto first = Open(path);
+  first->CreateRun(MakeRun("run"));
+  const auto lock = first->LockRun("run");
+  for (const fs::path& other : {dir / "link.db", dir / "sub" / ".." / "runs.db"}) {
+    INFO(other);
+    const auto second = Open(other);
+    CHECK(second->IsRunLocked("run"));
+    CHECK_THROWS_AS(second->LockRun("run"), TrialStoreError);
+  }
+}
+
+TEST_CASE("SqliteTrialStore: processes creating one new database at once all succeed",
+          "[adapters][sqlite]") {
+  for (int round = 0; round < 5; ++round) {
+    const TempDir dir;
+    const fs::path path = dir / "runs.db";
+    std::vector<pid_t> children;
+    for (int child = 0; child < 4; ++child) {
+      const pid_t pid = ::fork();
+      if (pid == 0) {
+        int code = 0;
+        try {
+          const auto store = Open(path);
+          store->CreateRun(MakeRun("run-" + std::to_string(child)));
+        } catch (const std::exception& e) {
+          std::fprintf(stderr, "child %d: %s\n", child, e.what());
+          code = 1;
+        }
+        ::_exit(code);
+      }
+      children.push_back(pid);
+    }
+    int failures = 0;
+    for (const pid_t pid : children) {
+      int status = 0;
+      ::waitpid(pid, &status, 0);
+      if (!WIFEXITED(status) || WEXITSTATUS(status) != 0) ++failures;
+    }
+    INFO("round " << round);
+    CHECK(failures == 0);
+    CHECK(Open(path, Access::kReadOnly)->ListRuns().size() == 4);
+  }
 }
 
 }  // namespace

@@ -1,5 +1,6 @@
 #include "schema.h"
 
+#include <algorithm>
 #include <string>
 
 namespace boptgmm::sqlite {
@@ -95,7 +96,12 @@ void Migrate(Connection& connection, int from_version, std::span<const Migration
   const int to_version = static_cast<int>(steps.size());
   if (from_version >= to_version) return;
   connection.Write("upgrading the schema", [&] {
-    for (int v = from_version; v < to_version; ++v) {
+    // Read the version again under the write lock: another process opening
+    // the same new file at the same moment may have upgraded it already.
+    const int current = static_cast<int>(
+        connection.QueryInt("PRAGMA user_version", "reading the schema version"));
+    if (current >= to_version) return;
+    for (int v = std::max(current, from_version); v < to_version; ++v) {
       const Migration& step = steps[static_cast<std::size_t>(v)];
       connection.Exec(step.sql, "upgrading the schema from version " + std::to_string(v) +
                                     " to " + std::to_string(v + 1) + " (" + step.description +

@@ -136,7 +136,14 @@ class RowReader {
 struct Shared {
   Shared(std::unique_ptr<Connection> connection, bool read_only)
       : db(std::move(connection)),
-        locks(fs::path(db->path().string() + ".locks"), /*may_create=*/!read_only) {}
+        locks(LockFilePath(db->path()), /*may_create=*/!read_only) {}
+  // Beside the database as the file system resolves it, so that every
+  // spelling of its path (symlinks, "..", relative) shares one lock file.
+  static fs::path LockFilePath(const fs::path& database) {
+    std::error_code error;
+    const fs::path resolved = fs::weakly_canonical(database, error);
+    return fs::path((error ? database : resolved).string() + ".locks");
+  }
   std::unique_ptr<Connection> db;
   sqlite::RunLockFile locks;
   // Runs this store holds: its own OFD locks never conflict with themselves.
@@ -792,11 +799,16 @@ std::unique_ptr<Connection> OpenChecked(const SqliteTrialStoreOptions& options) 
     application_id = connection->QueryInt("PRAGMA application_id", "reading the application id");
   }
 
-  // 3. The same checks through SQLite (which sees a newer header in the WAL).
-  const std::int64_t version =
-      connection->QueryInt("PRAGMA user_version", "reading the schema version");
+  // 3. The same checks through SQLite (which sees a newer header in the WAL),
+  // in one read transaction: another process may be creating the schema right
+  // now, and separate reads could see its id before and its tables after.
+  connection->Exec("BEGIN", "reading the header");
   const std::int64_t objects =
       connection->QueryInt("SELECT count(*) FROM sqlite_schema", "reading the schema");
+  const std::int64_t version =
+      connection->QueryInt("PRAGMA user_version", "reading the schema version");
+  application_id = connection->QueryInt("PRAGMA application_id", "reading the application id");
+  connection->Exec("COMMIT", "reading the header");
   CheckOwner(path, static_cast<std::uint32_t>(application_id), version, objects);
   if (version > sqlite::CurrentSchemaVersion()) ThrowNewerSchema(path, version);
   {
