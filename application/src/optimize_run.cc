@@ -76,21 +76,36 @@ TrialTally Tally(const std::vector<EpisodeRecord>& records) {
   return tally;
 }
 
+// A successful rollout as a demonstration, built as recorded demonstrations
+// are (ToDemonstrations): every sample but the final one, with the velocity
+// the policy commanded there. The command is recomputed with the policy that
+// ran the episode, through the same controller, so it is bit-identical to
+// the one sent, and only positions need storing.
+Demonstration RolloutDemonstration(const Eigen::MatrixXd& positions, const Gmm& policy,
+                                   double period) {
+  GmrController controller{GmrPolicy(policy)};
+  const Eigen::Index n = positions.rows() - 1;
+  Demonstration demo;
+  demo.times = Eigen::VectorXd::LinSpaced(n, 0.0, period * static_cast<double>(n - 1));
+  demo.positions = positions.topRows(n);
+  Eigen::MatrixXd velocities(n, 3);
+  Observation observation;
+  for (Eigen::Index i = 0; i < n; ++i) {
+    observation.p_object_ee = positions.row(i).transpose();
+    velocities.row(i) = controller.Command(observation).transpose();
+  }
+  demo.velocities = std::move(velocities);
+  return demo;
+}
+
 // The online-GMM refit after batch `batch`: EM on the demonstrations plus
-// the successful rollouts (object-frame positions at the control period),
-// seeded by RefitSeed; nullopt when EM fails numerically.
+// the successful rollouts so far, seeded by RefitSeed; nullopt when EM fails
+// numerically.
 std::optional<Gmm> RefitOnline(const OptimizeSettings& settings, int state_dim,
                                const std::vector<Demonstration>& demos,
-                               const std::vector<Eigen::MatrixXd>& rollouts, int batch,
-                               double period) {
+                               const std::vector<Demonstration>& rollouts, int batch) {
   std::vector<Demonstration> data = demos;
-  for (const Eigen::MatrixXd& positions : rollouts) {
-    Demonstration demo;
-    demo.times = Eigen::VectorXd::LinSpaced(positions.rows(), 0.0,
-                                            period * static_cast<double>(positions.rows() - 1));
-    demo.positions = positions;
-    data.push_back(std::move(demo));
-  }
+  data.insert(data.end(), rollouts.begin(), rollouts.end());
   try {
     RandomEngine rng(RefitSeed(settings.seed, batch));
     return FitGmm(BuildTrainingRows(data, settings.refit_rows), state_dim, settings.refit_em, rng)
@@ -98,6 +113,21 @@ std::optional<Gmm> RefitOnline(const OptimizeSettings& settings, int state_dim,
   } catch (const NumericalError&) {
     return std::nullopt;
   }
+}
+
+// Identifies the model a batch of the online-GMM baseline ran, so a resume
+// can tell that it rebuilt the same one.
+std::string ModelNote(const Gmm& model) {
+  std::uint64_t hash = 0xcbf29ce484222325ULL;
+  Fnv(hash, model.weights().data(), model.weights().size());
+  for (int k = 0; k < model.num_components(); ++k) {
+    Fnv(hash, model.means()[static_cast<std::size_t>(k)].data(), model.joint_dim());
+    Fnv(hash, model.covariances()[static_cast<std::size_t>(k)].data(),
+        model.joint_dim() * model.joint_dim());
+  }
+  std::ostringstream out;
+  out << "model " << std::hex << hash;
+  return out.str();
 }
 
 // Carries one call's state through the run's step sequence.
@@ -291,6 +321,11 @@ class Driver {
     evaluation.successes = successes;
     (number == 0 ? outcome_.base : outcome_.incumbent) = evaluation;
     evaluation_size_ = 0;
+    if (stored != nullptr && stored->status == EvaluationStatus::kComplete) {
+      ++replayed_evaluations_;  // reported before; stay quiet on resume
+      return true;
+    }
+    AnnounceReplay();
     std::ostringstream message;
     message << (number == 0 ? "base policy" : "incumbent of trial " + std::to_string(trial))
             << ": " << successes << "/" << evaluation.episodes << " held-out successes";
@@ -319,8 +354,11 @@ class Driver {
     ++trials_;
     last_trial_success_ = Rate(tally_out->successes, tally_out->counted);
     if (keep_positions) {
+      const double period = ports_.environments.info().control_period.count();
       for (const EpisodeRecord& record : *records) {
-        if (record.success() && record.positions.rows() >= 2) rollouts_.push_back(record.positions);
+        if (record.success() && record.positions.rows() >= 3) {
+          rollouts_.push_back(RolloutDemonstration(record.positions, policy, period));
+        }
       }
     }
     return true;
@@ -333,6 +371,10 @@ class Driver {
       if (!BitEqual(stored->update, update)) {
         Mismatch("stored trial " + std::to_string(number) +
                  " has another update vector than this build proposes");
+      }
+      if (settings_.method == OptimizationMethod::kOnlineGmm && stored->message != message) {
+        Mismatch("stored batch " + std::to_string(number) + " ran " + stored->message +
+                 ", this build's refit gives " + message);
       }
       if ((stored->status == TrialStatus::kInvalid) != (status == TrialStatus::kInvalid)) {
         Mismatch("stored trial " + std::to_string(number) + " is " +
@@ -351,7 +393,24 @@ class Driver {
     ports_.store.AddTrial(name_, trial);
   }
 
+  // After a resume, one line says how much of the stored history was
+  // replayed, instead of repeating every stored trial's line.
+  void AnnounceReplay() {
+    if (replay_announced_) return;
+    replay_announced_ = true;
+    if (replayed_trials_ == 0 && replayed_evaluations_ == 0) return;
+    Report(RunEvent::kStarted, phase_,
+           "replayed " + std::to_string(replayed_trials_) + " stored trials and " +
+               std::to_string(replayed_evaluations_) + " deep evaluations");
+  }
+
   void ReportTrial(int number, const TrialTally& tally, bool invalid, const std::string& why) {
+    const TrialRecord* stored = StoredTrial(number);
+    if (stored != nullptr && stored->status != TrialStatus::kPending) {
+      ++replayed_trials_;  // stored, and its status write is stored too
+      return;
+    }
+    AnnounceReplay();
     std::ostringstream message;
     message << "trial " << number << ": ";
     if (invalid) {
@@ -423,7 +482,7 @@ class Driver {
     int evaluation = 1;
     for (int number = 0; number < settings_.max_trials(); ++number) {
       if (TargetReached() || ports_.stop.requested()) return TargetReached();
-      StoreNewTrial(number, Eigen::VectorXd(), TrialStatus::kPending, "");
+      StoreNewTrial(number, Eigen::VectorXd(), TrialStatus::kPending, ModelNote(model));
       TrialTally tally;
       if (!RunTrial(number, model, true, &tally)) return false;
       ReportTrial(number, tally, false, "");
@@ -431,8 +490,7 @@ class Driver {
       // refit that fails numerically keeps the current model.
       const auto begin = ports_.clock.Monotonic();
       if (std::optional<Gmm> refit =
-              RefitOnline(settings_, base_.state_dim(), demos_, rollouts_, number,
-                          ports_.environments.info().control_period.count())) {
+              RefitOnline(settings_, base_.state_dim(), demos_, rollouts_, number)) {
         model = std::move(*refit);
       }
       optimizer_seconds_ += (ports_.clock.Monotonic() - begin).count();
@@ -494,13 +552,16 @@ class Driver {
   double earlier_seconds_ = 0.0;
   std::chrono::duration<double> start_;
   std::vector<std::unique_ptr<Environment>> environments_;
-  std::vector<Eigen::MatrixXd> rollouts_;
+  std::vector<Demonstration> rollouts_;
   OptimizeOutcome outcome_;
   RunPhase phase_ = RunPhase::kBaseEvaluation;
   int training_episodes_ = 0;
   int evaluation_episodes_ = 0;
   int evaluation_size_ = 0;
   int trials_ = 0;
+  int replayed_trials_ = 0;
+  int replayed_evaluations_ = 0;
+  bool replay_announced_ = false;
   double last_trial_success_ = std::nan("");
   double optimizer_seconds_ = 0.0;
 };
@@ -677,30 +738,26 @@ Gmm PolicyOfEvaluation(const RunHistory& history, int number,
                            *fingerprint + ", the given ones have " +
                            DemonstrationFingerprint(demonstrations));
   }
-  // The model after batch n is the refit of the last batch <= n whose EM
-  // succeeded (each refit starts afresh from the data), else the base.
-  std::vector<std::vector<Eigen::MatrixXd>> rollouts_by_batch(
-      static_cast<std::size_t>(evaluation->trial + 1));
-  for (const EpisodeRecord& episode : history.episodes) {
-    if (episode.set == EpisodeSet::kTraining && episode.owner <= evaluation->trial &&
-        episode.success() && episode.positions.rows() >= 2) {
-      rollouts_by_batch[static_cast<std::size_t>(episode.owner)].push_back(episode.positions);
-    }
-  }
-  for (int batch = evaluation->trial; batch >= 0; --batch) {
-    std::vector<Eigen::MatrixXd> rollouts;
-    for (int b = 0; b <= batch; ++b) {
-      for (const Eigen::MatrixXd& positions : rollouts_by_batch[static_cast<std::size_t>(b)]) {
-        rollouts.push_back(positions);
+  // Replay the batches: each rollout's velocities come from the model that
+  // ran it, and a failed refit keeps the previous model, as in the run.
+  const double period = control_period.count();
+  Gmm model = *run.base_policy;
+  std::vector<Demonstration> rollouts;
+  std::size_t next = 0;
+  for (int batch = 0; batch <= evaluation->trial; ++batch) {
+    for (; next < history.episodes.size(); ++next) {
+      const EpisodeRecord& episode = history.episodes[next];
+      if (episode.set != EpisodeSet::kTraining || episode.owner > batch) break;
+      if (episode.success() && episode.positions.rows() >= 3) {
+        rollouts.push_back(RolloutDemonstration(episode.positions, model, period));
       }
     }
-    if (std::optional<Gmm> refit = RefitOnline(settings, run.base_policy->state_dim(),
-                                               demonstrations, rollouts, batch,
-                                               control_period.count())) {
-      return std::move(*refit);
+    if (std::optional<Gmm> refit =
+            RefitOnline(settings, run.base_policy->state_dim(), demonstrations, rollouts, batch)) {
+      model = std::move(*refit);
     }
   }
-  return *run.base_policy;
+  return model;
 }
 
 }  // namespace boptgmm

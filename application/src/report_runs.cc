@@ -98,6 +98,11 @@ RunReport MakeRunReport(const RunHistory& history, bool locked) {
   report.training_budget = IntegerEntry(definition.configuration, "episodes", 1);
   report.eval_episodes = IntegerEntry(definition.configuration, "eval_episodes", 0);
   report.deep_eval_episodes = IntegerEntry(definition.configuration, "deep_eval_episodes", 0);
+  // Runs spend whole trials only (OptimizeSettings::max_trials), so 500
+  // episodes of 8 per trial are a budget of 496.
+  if (report.training_budget && report.eval_episodes && *report.eval_episodes > 0) {
+    report.training_budget = *report.training_budget / *report.eval_episodes * *report.eval_episodes;
+  }
   report.wall_seconds = run.wall_seconds;
 
   // Trials and the training budget they consume.

@@ -526,7 +526,13 @@ int Execute(Plan& plan, const std::optional<OptimizeRequest>& request_template) 
     using Kind = TrialStoreError::Kind;
     const bool resumable = store_error == nullptr || store_error->kind() == Kind::kBusy ||
                            store_error->kind() == Kind::kFull || store_error->kind() == Kind::kIo;
-    if (!resumable) throw;
+    bool stored = false;
+    try {
+      stored = resumable && w.store && w.store->FindRun(plan.run).has_value();
+    } catch (const ExternalError&) {
+      // The store itself failing: the hint may still apply, but cannot be checked.
+    }
+    if (!stored) throw;
     throw ExternalError(std::string(error.what()) +
                         "; everything run so far is stored: after fixing the cause, continue "
                         "with `" + ResumeCommand(plan) + "`");

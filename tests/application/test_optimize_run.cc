@@ -310,7 +310,9 @@ TEST_CASE("a run interrupted after any episode resumes bit-identically",
   const OptimizeRequest request = SmallRequest();
   const RunHistory reference = Uninterrupted(request);
   const int total = static_cast<int>(reference.episodes.size());
-  for (const int stop_after : {1, 3, 10, 11, 13, 27, 40, total - 1}) {
+  // At most one episode beyond the stop point is stored (two workers), so the
+  // run cannot finish before total - 1.
+  for (const int stop_after : {1, 3, 10, 11, 13, 27, 40, total - 2}) {
     INFO("stop after " << stop_after << " episodes");
     InMemoryTrialStore store;
     {
@@ -322,11 +324,13 @@ TEST_CASE("a run interrupted after any episode resumes bit-identically",
       CHECK(store.episode_count("reach-1") >= stop_after);
       CHECK(store.episode_count("reach-1") <= stop_after + 1);
     }
+    const int stored = store.episode_count("reach-1");
     Harness second(store, 1);
     const OptimizeOutcome resumed = second.run.Resume("reach-1");
     CHECK(resumed.ending == RunEnding::kFinished);
     CHECK(resumed.resumed);
-    CHECK(resumed.episodes_run == total - (total - resumed.episodes_run));
+    // Only the missing episodes ran.
+    CHECK(resumed.episodes_run == total - stored);
     RequireSameOutcomes(reference, store.LoadHistory("reach-1"));
   }
 }

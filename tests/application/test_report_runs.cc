@@ -314,3 +314,17 @@ TEST_CASE("listings and reports come from the store by name", "[application][rep
 }
 
 }  // namespace boptgmm
+
+namespace boptgmm {
+namespace {
+
+TEST_CASE("the training budget is what whole trials can spend", "[application][report]") {
+  RunHistory history = MakeHistory("drawer-2");
+  history.run.definition.configuration = {{"episodes", "500"}, {"eval_episodes", "8"}};
+  const RunReport report = MakeRunReport(history, false);
+  REQUIRE(report.training_budget.has_value());
+  CHECK(*report.training_budget == 496);
+}
+
+}  // namespace
+}  // namespace boptgmm

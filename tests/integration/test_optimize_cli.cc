@@ -117,23 +117,23 @@ int StoredEpisodes(const TempDir& dir) {
   }
 }
 
-TEST_CASE("kill -9 at 20 random moments loses and repeats nothing",
-          "[integration][optimize][reliability]") {
-  const std::string run =
-      "optimize --task drawer --episodes 96 --eval-episodes 4 --deep-eval-episodes 8 "
-      "--demo-count 6 --seed 3 --run short --threads 2";
+// Kills `run` (an optimize command for run "short") at `count` random
+// moments, resuming each time, and compares the final history with an
+// uninterrupted run's. Each process is killed a random 0-40 ms after it has
+// stored its first episode (the first one also before that, during start-up),
+// so the kills land anywhere in the run — in an episode, a commit, an ask, a
+// tell, a refit or a deep evaluation — whatever the machine's speed.
+void KillAndResume(const std::string& run, int count, int min_evaluations) {
   TempDir reference_dir;
   REQUIRE(RunCli(reference_dir, run).exit_code == 0);
   const RunHistory reference = Load(reference_dir, "short");
+  // Kills must also hit incumbent deep evaluations, so the run needs some.
+  REQUIRE(static_cast<int>(reference.evaluations.size()) >= min_evaluations);
 
-  // Each process is killed a random 0-40 ms after it has stored its first
-  // episode (or during start-up, before the run exists), so every kill lands
-  // somewhere in the middle of the run: in an episode, a commit, an ask or a
-  // tell, whatever the machine's speed.
   TempDir dir;
   RandomEngine rng(20261214);
   int kills = 0;
-  for (int attempt = 0; kills < 20 && attempt < 200; ++attempt) {
+  for (int attempt = 0; kills < count && attempt < 10 * count; ++attempt) {
     const int before = StoredEpisodes(dir);
     const pid_t pid =
         Spawn(dir, before < 0 ? run : "resume --run short --threads 2", "attempt.log");
@@ -154,7 +154,7 @@ TEST_CASE("kill -9 at 20 random moments loses and repeats nothing",
     if (WIFEXITED(status)) break;  // finished on its own
     ++kills;
   }
-  CHECK(kills >= 20);
+  CHECK(kills >= count);
   CHECK(Load(dir, "short").run.status != RunStatus::kFinished);
   const CliOutcome last = RunCli(dir, "resume --run short");
   INFO(last.err);
@@ -164,28 +164,56 @@ TEST_CASE("kill -9 at 20 random moments loses and repeats nothing",
   CHECK(after.run.status == RunStatus::kFinished);
 }
 
+TEST_CASE("kill -9 at 20 random moments loses and repeats nothing",
+          "[integration][optimize][reliability]") {
+  KillAndResume(
+      "optimize --task hatch --episodes 96 --eval-episodes 4 --deep-eval-episodes 8 "
+      "--demo-count 6 --seed 3 --run short --threads 2",
+      20, 3);
+}
+
+TEST_CASE("kill -9 of the online-GMM baseline loses and repeats nothing",
+          "[integration][optimize][reliability]") {
+  KillAndResume(
+      "optimize --task hatch --baseline online-gmm --episodes 48 --eval-episodes 4 "
+      "--online-eval-interval 3 --deep-eval-episodes 8 --demo-count 6 --seed 3 --run short "
+      "--threads 2",
+      20, 3);
+}
+
 TEST_CASE("SIGINT stops after the running episodes and prints the resume command",
           "[integration][optimize]") {
   TempDir dir;
-  const pid_t pid = Spawn(dir, kShortRun + " --threads 1", "run.log");
-  // Wait until the run has stored something, then interrupt.
-  for (int i = 0; i < 400; ++i) {
-    std::this_thread::sleep_for(std::chrono::milliseconds(10));
-    if (ReadFile(dir / "run.log").find("trial 0") != std::string::npos) break;
+  // Long enough (4000 episodes) that it cannot finish before the signal.
+  const pid_t pid = Spawn(dir,
+                          "optimize --task drawer --episodes 4000 --eval-episodes 8 "
+                          "--deep-eval-episodes 8 --demo-count 6 --seed 3 --run short --threads 1",
+                          "run.log");
+  for (int i = 0; i < 1000 && StoredEpisodes(dir) < 10; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
   }
   kill(pid, SIGINT);
   const int code = Wait(pid);
   const std::string log = ReadFile(dir / "run.log");
   INFO(log);
-  if (code == 0) {
-    SUCCEED("the run finished before the signal arrived");
-    return;
-  }
   CHECK(code == 130);
   CHECK(log.find("bopt-gmm resume --db runs.db --run short") != std::string::npos);
-  CHECK(Load(dir, "short").run.status == RunStatus::kInterrupted);
-  REQUIRE(RunCli(dir, "resume --run short").exit_code == 0);
-  CHECK(Load(dir, "short").run.status == RunStatus::kFinished);
+  const RunHistory history = Load(dir, "short");
+  CHECK(history.run.status == RunStatus::kInterrupted);
+  CHECK(history.run.status_message == "interrupted by a stop request");
+  CHECK(history.episodes.size() >= 10);
+  CHECK(history.episodes.size() < 4000);
+  // The episodes running at the signal were finished and stored: no trial
+  // has a gap in its stored episode indices.
+  for (const TrialRecord& trial : history.trials) {
+    int stored = 0;
+    for (const EpisodeRecord& episode : history.episodes) {
+      if (episode.set == EpisodeSet::kTraining && episode.owner == trial.number) {
+        CHECK(episode.index == stored);
+        ++stored;
+      }
+    }
+  }
 }
 
 TEST_CASE("a different configuration under the same name is refused with the difference",
