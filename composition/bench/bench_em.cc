@@ -66,6 +66,8 @@ struct Arguments {
   std::vector<int> components{3, 5, 7};
   std::vector<int> n_inits{1, 20};
   bool standardise_init = false;
+  EmAcceleration acceleration = EmOptions{}.acceleration;
+  EmKernels kernels = EmKernels::kAuto;
   bool exhaustive = EmOptions{}.restart_selection == RestartSelection::kExhaustive;
   int race_iterations = EmOptions{}.race_iterations;
   int race_survivors = EmOptions{}.race_survivors;
@@ -77,7 +79,9 @@ void PrintHelp() {
   std::cout << "usage: bopt-gmm-bench em [--repeats N] [--components K] [--n-init N]\n"
                "                          [--standardise-init] [--write-data FILE]\n"
                "                          [--exhaustive | --race] [--race-iterations N]\n"
-               "                          [--race-survivors N] [--seeds N]\n\n"
+               "                          [--race-survivors N] [--seeds N]\n"
+               "                          [--plain | --squarem]\n"
+               "                          [--kernels auto|baseline|avx2]\n\n"
                "Fits a full-covariance GMM by EM to a fixed synthetic set of 10 converging\n"
                "3-D demonstrations x 200 samples (2000 x 6 rows [s, s_dot]) and prints the\n"
                "median and minimum time per fit, the mean log-likelihood and iterations.\n"
@@ -87,7 +91,10 @@ void PrintHelp() {
                "Restarts follow EmOptions' default selection unless --race / --exhaustive\n"
                "(race burn-in and survivors: EmOptions defaults unless given). --seeds N\n"
                "instead fits once per engine seed 0..N-1 and prints the median, mean and\n"
-               "minimum of the final mean log-likelihood (no timing).\n";
+               "minimum of the final mean log-likelihood (no timing). --plain / --squarem:\n"
+               "EM acceleration (default: EmOptions', plain). --kernels: which compilation of the inner loops runs\n"
+               "(same results). ext/rej: SQUAREM extrapolations kept/rejected by the\n"
+               "winner; starts: distinct k-means starts among the restarts.\n";
 }
 
 bool ParseInt(const char* text, int minimum, int* out) {
@@ -110,6 +117,10 @@ int Parse(int argc, char** argv, Arguments* args) {
       args->standardise_init = true;
       continue;
     }
+    if (flag == "--plain" || flag == "--squarem") {
+      args->acceleration = flag == "--plain" ? EmAcceleration::kNone : EmAcceleration::kSquarem;
+      continue;
+    }
     if (flag == "--exhaustive" || flag == "--race") {
       args->exhaustive = flag == "--exhaustive";
       continue;
@@ -122,6 +133,12 @@ int Parse(int argc, char** argv, Arguments* args) {
     int number = 0;
     if (flag == "--write-data") {
       args->data_file = value;
+    } else if (flag == "--kernels" && (std::strcmp(value, "auto") == 0 ||
+                                       std::strcmp(value, "baseline") == 0 ||
+                                       std::strcmp(value, "avx2") == 0)) {
+      args->kernels = std::strcmp(value, "auto") == 0       ? EmKernels::kAuto
+                      : std::strcmp(value, "baseline") == 0 ? EmKernels::kBaseline
+                                                            : EmKernels::kAvx2;
     } else if (flag == "--repeats" && ParseInt(value, 1, &number)) {
       args->repeats = number;
     } else if (flag == "--components" && ParseInt(value, 1, &number)) {
@@ -173,12 +190,15 @@ int RunEm(int argc, char** argv) {
             << " repeats per setting (same seed each repeat)\n";
   std::cout << std::left << std::setw(4) << "K" << std::setw(8) << "n_init" << std::setw(13)
             << "median ms" << std::setw(10) << "min ms" << std::setw(14) << "mean loglik"
-            << std::setw(7) << "iters" << "converged\n";
+            << std::setw(7) << "iters" << std::setw(10) << "converged" << std::setw(9)
+            << "ext/rej" << "starts\n";
   for (const int k : args.components) {
     for (const int n_init : args.n_inits) {
       const EmOptions options{.num_components = k,
                               .n_init = n_init,
                               .standardise_init = args.standardise_init,
+                              .acceleration = args.acceleration,
+                              .kernels = args.kernels,
                               .restart_selection = args.exhaustive
                                                        ? RestartSelection::kExhaustive
                                                        : RestartSelection::kRace,
@@ -209,6 +229,7 @@ int RunEm(int argc, char** argv) {
       double loglik = 0.0;
       int iterations = 0;
       bool converged = false;
+      EmSummary last;
       try {
         for (int r = 0; r < args.repeats; ++r) {
           RandomEngine rng(kFitSeed);
@@ -219,6 +240,7 @@ int RunEm(int argc, char** argv) {
           loglik = result.summary.mean_log_likelihood;
           iterations = result.summary.iterations;
           converged = result.summary.converged;
+          last = result.summary;
         }
       } catch (const Error& e) {
         std::cerr << "bopt-gmm-bench em: K = " << k << ", n_init = " << n_init << ": "
@@ -230,7 +252,10 @@ int RunEm(int argc, char** argv) {
       std::cout << std::setw(4) << k << std::setw(8) << n_init << std::setw(13) << std::fixed
                 << std::setprecision(3) << median << std::setw(10) << milliseconds.front()
                 << std::setw(14) << std::setprecision(6) << loglik << std::setw(7)
-                << iterations << (converged ? "yes" : "no") << "\n";
+                << iterations << std::setw(10) << (converged ? "yes" : "no") << std::setw(9)
+                << (std::to_string(last.extrapolations) + "/" +
+                    std::to_string(last.extrapolations_rejected))
+                << last.distinct_initialisations << "\n";
       std::cout.unsetf(std::ios::fixed);
     }
   }

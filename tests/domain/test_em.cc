@@ -2,8 +2,10 @@
 #include <cmath>
 #include <limits>
 #include <string>
+#include <tuple>
 #include <vector>
 
+#include <Eigen/Cholesky>
 #include <catch2/catch.hpp>
 
 #include "boptgmm/domain/demonstration.h"
@@ -87,6 +89,8 @@ TEST_CASE("EmOptions::IsValid rejects each bad field", "[domain][em]") {
   rejects(EmOptions{.reg_covar = std::numeric_limits<double>::infinity()}, "reg_covar");
   rejects(EmOptions{.n_init = 0}, "n_init");
   rejects(EmOptions{.restart_selection = static_cast<RestartSelection>(7)}, "restart_selection");
+  rejects(EmOptions{.acceleration = static_cast<EmAcceleration>(5)}, "acceleration");
+  rejects(EmOptions{.kernels = static_cast<EmKernels>(9)}, "kernels");
   rejects(EmOptions{.race_iterations = 0}, "race_iterations");
   rejects(EmOptions{.race_survivors = 0}, "race_survivors");
   rejects(EmOptions{.race_survivors = -3}, "race_survivors");
@@ -378,28 +382,35 @@ double GmmDistance(const Gmm& a, const Gmm& b) {
 
 TEST_CASE("racing restarts with every restart surviving equals exhaustive bit for bit",
           "[domain][em]") {
+  // With SQUAREM the pause also falls inside a cycle (3 is not a multiple
+  // of its 3 entries once extrapolations are rejected or undone).
   const Eigen::MatrixXd rows = SpiralRows(6, 80, 21);
-  for (const int survivors : {4, 9}) {
+  for (const auto& [survivors, acceleration, burn_in] :
+       {std::tuple{4, EmAcceleration::kNone, 3}, std::tuple{9, EmAcceleration::kNone, 3},
+        std::tuple{4, EmAcceleration::kSquarem, 3}, std::tuple{4, EmAcceleration::kSquarem, 4},
+        std::tuple{4, EmAcceleration::kSquarem, 5}}) {
     RandomEngine exhaustive_engine(5);
     RandomEngine race_engine(5);
     const EmResult exhaustive = FitGmm(
         rows, 3,
-        EmOptions{.num_components = 5, .n_init = 4,
+        EmOptions{.num_components = 5, .n_init = 4, .acceleration = acceleration,
                   .restart_selection = RestartSelection::kExhaustive},
         exhaustive_engine);
     const EmResult race = FitGmm(rows, 3,
                                  EmOptions{.num_components = 5,
                                            .n_init = 4,
+                                           .acceleration = acceleration,
                                            .restart_selection = RestartSelection::kRace,
-                                           .race_iterations = 3,
+                                           .race_iterations = burn_in,
                                            .race_survivors = survivors},
                                  race_engine);
-    INFO("survivors " << survivors);
+    INFO("survivors " << survivors << ", SQUAREM "
+                      << (acceleration == EmAcceleration::kSquarem) << ", burn-in " << burn_in);
     CHECK(race.gmm == exhaustive.gmm);
     CHECK(race.summary.log_likelihood_trace == exhaustive.summary.log_likelihood_trace);
     CHECK(race.summary.best_init == exhaustive.summary.best_init);
     CHECK(race.summary.iterations == exhaustive.summary.iterations);
-    CHECK(race.summary.iterations > 3);  // the winner was paused and resumed
+    CHECK(race.summary.iterations > burn_in);  // the winner was paused and resumed
     CHECK(race_engine == exhaustive_engine);
   }
 }
@@ -436,7 +447,123 @@ TEST_CASE("racing finds the same optimum and winner when every restart reaches i
   CHECK(race.summary.converged);
   for (int k = 0; k < 3; ++k) CHECK(race.gmm.weights()(k) == Approx(1.0 / 3.0).margin(1e-12));
   CHECK(race_engine == exhaustive_engine);
+  // Every k-means start finds the same partition, numbered the same way, so
+  // EM runs once and the first restart wins.
+  CHECK(exhaustive.summary.distinct_initialisations == 1);
+  CHECK(exhaustive.summary.best_init == 0);
 }
+
+bool AllPositiveDefinite(const Gmm& gmm) {
+  for (const Eigen::MatrixXd& sigma : gmm.covariances()) {
+    Eigen::LLT<Eigen::MatrixXd> llt(sigma);
+    if (llt.info() != Eigen::Success) return false;
+  }
+  return true;
+}
+
+TEST_CASE("SQUAREM and plain EM converge to the same optimum, SQUAREM in fewer E-steps",
+          "[domain][em][squarem]") {
+  const Eigen::MatrixXd rows = SpiralRows(6, 80, 8);
+  for (const int k : {3, 5}) {
+    INFO("K = " << k);
+    const auto fit = [&](EmAcceleration acceleration) {
+      RandomEngine rng(21);
+      return FitGmm(rows, 3,
+                    EmOptions{.num_components = k,
+                              .max_iter = 5000,
+                              .tol = 1e-12,
+                              .acceleration = acceleration},
+                    rng);
+    };
+    const EmResult plain = fit(EmAcceleration::kNone);
+    const EmResult squarem = fit(EmAcceleration::kSquarem);
+    REQUIRE(plain.summary.converged);
+    REQUIRE(squarem.summary.converged);
+    CHECK(plain.summary.extrapolations == 0);
+    CHECK(squarem.summary.extrapolations > 0);
+    CHECK(squarem.summary.mean_log_likelihood ==
+          Approx(plain.summary.mean_log_likelihood).margin(1e-6));
+    // E-steps: one per iteration, plus one per rejected extrapolation.
+    const int squarem_e_steps =
+        squarem.summary.iterations + squarem.summary.extrapolations_rejected;
+    INFO("plain " << plain.summary.iterations << " iterations, SQUAREM " << squarem_e_steps
+                  << " E-steps");
+    CHECK(squarem_e_steps < plain.summary.iterations);
+  }
+}
+
+TEST_CASE("SQUAREM never lowers the log-likelihood and shortens steps that break positive "
+          "definiteness",
+          "[domain][em][squarem]") {
+  // Exact EM (reg_covar = 0): every EM step and every kept extrapolation
+  // must raise the log-likelihood. The spiral's thin components make long
+  // extrapolated steps overshoot some covariance to indefinite.
+  int covariance_cuts = 0;
+  for (const std::uint64_t seed : {1, 2, 4}) {
+    const Eigen::MatrixXd rows = SpiralRows(6, 80, seed);
+    for (const int k : {3, 5, 7}) {
+      INFO("data seed " << seed << ", K = " << k);
+      RandomEngine rng(seed);
+      const EmResult fit = FitGmm(rows, 3,
+                                  EmOptions{.num_components = k,
+                                            .max_iter = 300,
+                                            .tol = 1e-10,
+                                            .reg_covar = 0.0,
+                                            .acceleration = EmAcceleration::kSquarem},
+                                  rng);
+      const std::vector<double>& trace = fit.summary.log_likelihood_trace;
+      REQUIRE(trace.size() == static_cast<std::size_t>(fit.summary.iterations) + 1);
+      CHECK(fit.summary.extrapolations > 0);
+      for (std::size_t i = 1; i < trace.size(); ++i) {
+        INFO("iteration " << i << ": " << trace[i - 1] << " -> " << trace[i]);
+        CHECK(trace[i] >= trace[i - 1] - 1e-12 * std::abs(trace[i - 1]));
+      }
+      CHECK(AllPositiveDefinite(fit.gmm));
+      CHECK(fit.summary.mean_log_likelihood ==
+            Approx(MeanLogDensity(fit.gmm, rows)).epsilon(1e-10));
+      covariance_cuts += fit.summary.step_cuts_covariance;
+    }
+  }
+  // The fallback was exercised (measured: 44 shortened steps in total).
+  CHECK(covariance_cuts >= 10);
+}
+
+TEST_CASE("every compilation of the inner loops gives the same bits", "[domain][em]") {
+  struct Case {
+    Eigen::MatrixXd rows;
+    int state_dim;
+    int k;
+  };
+  // d = 6 and 2 run unrolled kernels, d = 8 the general one; 203 rows leave
+  // a partly padded last tile.
+  const std::vector<Case> cases{{SpiralRows(6, 80, 12), 3, 5},
+                                {CorrelatedRows(203, 2, 4), 1, 3},
+                                {CorrelatedRows(203, 8, 9), 4, 3}};
+  for (std::size_t c = 0; c < cases.size(); ++c) {
+    INFO("case " << c);
+    for (const EmAcceleration acceleration : {EmAcceleration::kNone, EmAcceleration::kSquarem}) {
+      INFO("SQUAREM " << (acceleration == EmAcceleration::kSquarem));
+      const auto fit = [&](EmKernels kernels) {
+        RandomEngine rng(42);
+        return FitGmm(cases[c].rows, cases[c].state_dim,
+                      EmOptions{.num_components = cases[c].k,
+                                .n_init = 3,
+                                .acceleration = acceleration,
+                                .kernels = kernels},
+                      rng);
+      };
+      const EmResult automatic = fit(EmKernels::kAuto);
+      for (const EmKernels kernels : {EmKernels::kBaseline, EmKernels::kAvx2}) {
+        const EmResult other = fit(kernels);
+        CHECK(other.gmm == automatic.gmm);
+        CHECK(other.summary.log_likelihood_trace == automatic.summary.log_likelihood_trace);
+        CHECK(other.summary.best_init == automatic.summary.best_init);
+      }
+    }
+  }
+}
+
+
 
 }  // namespace
 }  // namespace boptgmm
