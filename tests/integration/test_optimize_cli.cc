@@ -166,9 +166,10 @@ void KillAndResume(const std::string& run, int count, int min_evaluations) {
 
 TEST_CASE("kill -9 at 20 random moments loses and repeats nothing",
           "[integration][optimize][reliability]") {
+  // Door, seed 4: the incumbent changes twice within the 160 episodes.
   KillAndResume(
-      "optimize --task hatch --episodes 96 --eval-episodes 4 --deep-eval-episodes 8 "
-      "--demo-count 6 --seed 3 --run short --threads 2",
+      "optimize --task door --episodes 160 --eval-episodes 8 --deep-eval-episodes 8 --seed 4 "
+      "--run short --threads 2",
       20, 3);
 }
 

@@ -18,6 +18,7 @@
 #include <set>
 #include <string>
 #include <system_error>
+#include <thread>
 #include <utility>
 #include <vector>
 
@@ -845,9 +846,21 @@ std::unique_ptr<Connection> OpenChecked(const SqliteTrialStoreOptions& options) 
 
   // 5. Only now change the file: WAL, durability, schema.
   {
-    Statement journal(*connection, "PRAGMA journal_mode = WAL");
+    // Switching a new file to WAL needs it to itself for a moment, and SQLite
+    // answers busy at once (without its busy handler) while another process
+    // creating the same file reads it; so retry within the busy timeout.
     std::string mode;
-    if (journal.Step("switching to WAL")) mode = journal.Text(0);
+    const auto deadline = std::chrono::steady_clock::now() + options.busy_timeout;
+    for (;;) {
+      try {
+        Statement journal(*connection, "PRAGMA journal_mode = WAL");
+        if (journal.Step("switching to WAL")) mode = journal.Text(0);
+        break;
+      } catch (const TrialStoreError& e) {
+        if (e.kind() != Kind::kBusy || std::chrono::steady_clock::now() >= deadline) throw;
+        std::this_thread::sleep_for(std::chrono::milliseconds(5));
+      }
+    }
     if (mode != "wal") {
       sqlite::ThrowStoreError(Kind::kIo, path,
                               "SQLite cannot use write-ahead logging here (journal mode '" + mode +
