@@ -1,5 +1,6 @@
 #include "boptgmm/application/report_runs.h"
 
+#include <algorithm>
 #include <charconv>
 #include <string>
 #include <string_view>
@@ -168,7 +169,11 @@ RunListing MakeRunListing(const RunReport& report) {
 
 std::vector<RunReport> ReportRuns(TrialStore& store, const std::vector<std::string>& names) {
   const std::vector<RunRecord> runs = store.ListRuns();
-  std::vector<std::string> wanted = names;
+  // A name given twice is reported once, at its first place.
+  std::vector<std::string> wanted;
+  for (const std::string& name : names) {
+    if (std::find(wanted.begin(), wanted.end(), name) == wanted.end()) wanted.push_back(name);
+  }
   if (wanted.empty()) {
     for (const RunRecord& run : runs) wanted.push_back(run.definition.name);
   }

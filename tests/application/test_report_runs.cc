@@ -302,6 +302,10 @@ TEST_CASE("listings and reports come from the store by name", "[application][rep
   CHECK(chosen[0].name == "alive");
   CHECK(chosen[0].locked);
   CHECK(ReportRuns(store, {}).size() == 2);
+  const std::vector<RunReport> twice = ReportRuns(store, {"alive", "first", "alive"});
+  REQUIRE(twice.size() == 2);
+  CHECK(twice[0].name == "alive");
+  CHECK(twice[1].name == "first");
 
   CHECK_THROWS_AS(ReportRuns(store, {"first", "typo"}), TrialStoreError);
   try {
