@@ -172,6 +172,7 @@ TEST_CASE("SqliteTrialStore keeps everything across a reopen", "[adapters][sqlit
   CHECK(SameHistory(reread, written));
   RawDb raw(path);
   CHECK(raw.Int("PRAGMA user_version") == 1);
+  CHECK(raw.Int("SELECT count(*) FROM schema_version WHERE version = 1") == 1);
   CHECK(raw.Int("PRAGMA application_id") == 0x42474D4D);
   CHECK(raw.Int("SELECT count(*) FROM episodes") == 4);
 }
@@ -329,6 +330,9 @@ TEST_CASE("SqliteTrialStore migrates in one transaction and keeps the data",
     }
     RawDb raw(path);
     CHECK(raw.Int("PRAGMA user_version") == 2);
+    CHECK(raw.Int("SELECT count(*) FROM schema_version") == 2);
+    CHECK(raw.Int("SELECT count(*) FROM schema_version WHERE version = 2 AND "
+                  "description = 'add a note column'") == 1);
     CHECK(raw.Int("SELECT count(*) FROM episodes") == 4);
     CHECK(raw.Int("SELECT count(*) FROM pragma_table_info('runs') WHERE name = 'note'") == 1);
     // This build reads schema 1 only.

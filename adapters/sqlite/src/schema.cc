@@ -73,6 +73,11 @@ CREATE TABLE episodes (
   positions BLOB,
   PRIMARY KEY (run, episode_set, owner, idx)
 );
+CREATE TABLE schema_version (
+  version INTEGER PRIMARY KEY,
+  description TEXT NOT NULL,
+  applied_utc TEXT NOT NULL
+);
 CREATE TABLE run_holders (
   run INTEGER PRIMARY KEY REFERENCES runs(id),
   pid INTEGER NOT NULL,
@@ -82,7 +87,8 @@ CREATE TABLE run_holders (
 )sql";
 
 constexpr Migration kMigrations[] = {
-    {"create the runs, run_config, trials, evaluations, episodes and run_holders tables",
+    {"create the runs, run_config, trials, evaluations, episodes, schema_version and run_holders "
+     "tables",
      kSchemaV1},
 };
 
@@ -103,9 +109,20 @@ void Migrate(Connection& connection, int from_version, std::span<const Migration
     if (current >= to_version) return;
     for (int v = std::max(current, from_version); v < to_version; ++v) {
       const Migration& step = steps[static_cast<std::size_t>(v)];
-      connection.Exec(step.sql, "upgrading the schema from version " + std::to_string(v) +
-                                    " to " + std::to_string(v + 1) + " (" + step.description +
-                                    ")");
+      const std::string context = "upgrading the schema from version " + std::to_string(v) +
+                                  " to " + std::to_string(v + 1) + " (" + step.description + ")";
+      connection.Exec(step.sql, context);
+      // The history of upgrades, for people inspecting a file; user_version
+      // stays the authoritative version.
+      std::string description = step.description;
+      for (std::size_t quote = description.find('\''); quote != std::string::npos;
+           quote = description.find('\'', quote + 2)) {
+        description.insert(quote, 1, '\'');
+      }
+      connection.Exec("INSERT INTO schema_version (version, description, applied_utc) VALUES (" +
+                          std::to_string(v + 1) + ", '" + description +
+                          "', strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))",
+                      context);
     }
     // Both pragmas write page 1 and so commit or roll back with the steps.
     connection.Exec("PRAGMA application_id = " + std::to_string(kApplicationId),
