@@ -449,8 +449,8 @@ class Driver {
         ++trials_;
         ReportTrial(number, {}, true, updated.invalid_reason);
         if (++invalid > max_invalid) {
-          throw RunMismatchError("run '" + name_ + "': " + std::to_string(invalid) +
-                                 " invalid updates; the update space's bounds are too wide");
+          throw InvalidArgument("run '" + name_ + "': " + std::to_string(invalid) +
+                                " invalid updates; the update space's bounds are too wide");
         }
         continue;
       }

@@ -4,6 +4,7 @@
 
 #include <unistd.h>
 
+#include <csignal>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -31,8 +32,11 @@
 namespace boptgmm::cli {
 namespace {
 
-// Exit code of a run stopped by Ctrl-C or SIGTERM (128 + SIGINT, as shells do).
-constexpr int kExitInterrupted = 130;
+// Exit code of a run stopped by a signal: 128 + its number, as shells report
+// it (130 for Ctrl-C, 143 for SIGTERM).
+int InterruptedExitCode(const SignalStopRequest& signals) {
+  return 128 + (signals.signal() != 0 ? signals.signal() : SIGINT);
+}
 
 const CommandInfo kOptimizeInfo{
     .name = "optimize",
@@ -542,7 +546,7 @@ int Execute(Plan& plan, const std::optional<OptimizeRequest>& request_template) 
   if (outcome->ending == RunEnding::kInterrupted) {
     std::cerr << "bopt-gmm: interrupted; everything run so far is stored. Continue with:\n  "
               << ResumeCommand(plan) << "\n";
-    return kExitInterrupted;
+    return InterruptedExitCode(*w.signals);
   }
   return kExitSuccess;
 }

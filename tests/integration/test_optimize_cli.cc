@@ -217,6 +217,21 @@ TEST_CASE("SIGINT stops after the running episodes and prints the resume command
   }
 }
 
+TEST_CASE("SIGTERM stops a run like Ctrl-C, with exit code 143", "[integration][optimize]") {
+  TempDir dir;
+  const pid_t pid = Spawn(dir,
+                          "optimize --task hatch --episodes 4000 --eval-episodes 8 "
+                          "--deep-eval-episodes 8 --demo-count 6 --seed 3 --run short --threads 1",
+                          "run.log");
+  for (int i = 0; i < 1000 && StoredEpisodes(dir) < 10; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  kill(pid, SIGTERM);
+  INFO(ReadFile(dir / "run.log"));
+  CHECK(Wait(pid) == 143);
+  CHECK(Load(dir, "short").run.status == RunStatus::kInterrupted);
+}
+
 TEST_CASE("a different configuration under the same name is refused with the difference",
           "[integration][optimize]") {
   TempDir dir;
