@@ -153,6 +153,7 @@ class Driver {
       episodes_.emplace(key, std::move(episode));
     }
     history_.episodes.clear();
+    stored_trials_ = static_cast<int>(history_.trials.size());
   }
 
   OptimizeOutcome Drive() {
@@ -391,6 +392,7 @@ class Driver {
     trial.cost = status == TrialStatus::kInvalid ? 1.0 : std::nan("");
     trial.message = message;
     ports_.store.AddTrial(name_, trial);
+    ++stored_trials_;
   }
 
   // After a resume, one line says how much of the stored history was
@@ -504,7 +506,7 @@ class Driver {
 
   OptimizeOutcome Stop(bool finished) {
     outcome_.ending = finished ? RunEnding::kFinished : RunEnding::kInterrupted;
-    outcome_.trials = trials_;
+    outcome_.trials = stored_trials_;
     outcome_.training_episodes = training_episodes_;
     outcome_.wall_seconds = WallSeconds();
     outcome_.call_seconds = (ports_.clock.Monotonic() - start_).count();
@@ -559,6 +561,8 @@ class Driver {
   int evaluation_episodes_ = 0;
   int evaluation_size_ = 0;
   int trials_ = 0;
+  // Trials in the store, pending ones included (what `bopt-gmm runs` counts).
+  int stored_trials_ = 0;
   int replayed_trials_ = 0;
   int replayed_evaluations_ = 0;
   bool replay_announced_ = false;

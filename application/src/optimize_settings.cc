@@ -265,8 +265,9 @@ std::uint64_t TrainingEpisodeSeed(std::uint64_t run_seed, int trial, int index) 
                     static_cast<std::uint64_t>(index));
 }
 std::uint64_t HeldOutEpisodeSeed(std::uint64_t run_seed, int index) {
-  return DeriveSeed(DeriveSeed(run_seed, kHeldOutStream), static_cast<std::uint64_t>(index));
+  return DeriveSeed(HeldOutSeed(run_seed), static_cast<std::uint64_t>(index));
 }
+std::uint64_t HeldOutSeed(std::uint64_t run_seed) { return DeriveSeed(run_seed, kHeldOutStream); }
 std::uint64_t OptimizerSeed(std::uint64_t run_seed) {
   return DeriveSeed(run_seed, kOptimizerStream);
 }

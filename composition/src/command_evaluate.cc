@@ -41,7 +41,7 @@ po::options_description Options() {
        "with --run: the policy of deep evaluation N (0: base) instead of the incumbent")
       ("episodes", po::value<int>()->value_name("N")->default_value(200), "episodes to run")
       ("seed", po::value<std::string>()->value_name("S")->default_value("0"), "run seed")
-      ("threads", po::value<int>()->value_name("M")->default_value(1),
+      ("threads", po::value<int>()->value_name("M")->default_value(0),
        "worker threads (0: one per core)")
       ("trajectories", po::value<std::string>()->value_name("FILE"),
        "CSV to record every step of every episode")

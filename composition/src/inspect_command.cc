@@ -28,6 +28,18 @@ po::options_description Options() {
   return options;
 }
 
+// A policy not fitted by `fit` (e.g. exported from an optimisation run) has
+// an empty fit record; say so instead of printing zeros.
+std::string FitLine(const FitRecord& fit) {
+  if (fit.num_samples == 0) return "fit: none recorded (not fitted by `bopt-gmm fit`; see provenance)\n";
+  std::ostringstream out;
+  out << "fit: " << fit.summary.iterations << " iterations, "
+      << (fit.summary.converged ? "converged" : "not converged") << ", mean log-likelihood "
+      << Format(fit.summary.mean_log_likelihood) << ", BIC " << Format(fit.summary.bic) << " ("
+      << fit.num_samples << " samples from " << fit.num_demonstrations << " demonstrations)\n";
+  return out.str();
+}
+
 void PrintText(const std::string& path, const PolicyInspection& inspection) {
   const Gmm& gmm = inspection.document.gmm;
   const FitRecord& fit = inspection.document.fit;
@@ -36,10 +48,7 @@ void PrintText(const std::string& path, const PolicyInspection& inspection) {
   out << "policy: " << path << "\n"
       << "components: " << gmm.num_components() << ", state dimension: " << gmm.state_dim()
       << "\n"
-      << "fit: " << fit.summary.iterations << " iterations, "
-      << (fit.summary.converged ? "converged" : "not converged") << ", mean log-likelihood "
-      << Format(fit.summary.mean_log_likelihood) << ", BIC " << Format(fit.summary.bic) << " ("
-      << fit.num_samples << " samples from " << fit.num_demonstrations << " demonstrations)\n"
+      << FitLine(fit)
       << "provenance: bopt-gmm " << provenance.software_version << ", created "
       << provenance.created_utc << ", demos " << provenance.demo_file << ", seed "
       << provenance.seed << "\n"

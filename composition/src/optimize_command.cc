@@ -5,6 +5,7 @@
 #include <unistd.h>
 
 #include <csignal>
+#include <filesystem>
 #include <iostream>
 #include <memory>
 #include <optional>
@@ -466,6 +467,10 @@ void PrintOutcome(const Plan& plan, const OptimizeOutcome& outcome) {
     JsonOut out;
     out.BeginObject()
         .Key("run").String(outcome.run)
+        .Key("task").String(plan.task)
+        .Key("method").String(ToString(plan.settings.method))
+        .Key("seed").Unsigned(plan.settings.seed)
+        .Key("held_out_seed").Unsigned(HeldOutSeed(plan.settings.seed))
         .Key("ending").String(ending)
         .Key("trials").Integer(outcome.trials)
         .Key("training_episodes").Integer(outcome.training_episodes)
@@ -498,6 +503,8 @@ void PrintOutcome(const Plan& plan, const OptimizeOutcome& outcome) {
             << "  base policy  " << Percent(outcome.base) << "\n"
             << "  incumbent    " << Percent(outcome.incumbent ? outcome.incumbent : outcome.base)
             << "\n"
+            << "  held-out episodes: bopt-gmm evaluate --seed " << HeldOutSeed(plan.settings.seed)
+            << " --episodes " << plan.settings.deep_eval_episodes << "\n"
             << "  wall time " << Format(outcome.wall_seconds, 4) << " s (this call "
             << Format(outcome.call_seconds, 4) << " s, optimiser "
             << Format(outcome.optimizer_seconds, 3) << " s)\n";
@@ -650,6 +657,11 @@ int RunResume(int argc, char** argv) {
     ReadRunOptions(in, &plan);
     plan.resume = true;
     plan.run = Get<std::string>(in, "run");
+    // Resuming never creates a database: a mistyped path is an error.
+    if (!std::filesystem::exists(plan.db)) {
+      throw ExternalError(plan.db + ": no such database (resume continues a run stored there; "
+                          "start one with `bopt-gmm optimize`)");
+    }
     return Execute(plan, std::nullopt);
   });
 }

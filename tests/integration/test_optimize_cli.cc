@@ -285,6 +285,12 @@ TEST_CASE("bad databases are refused before any episode and left unchanged",
     CHECK(outcome.err.find("runs.db") != std::string::npos);
     CHECK(ReadFile(dir / "runs.db") == before);
   }
+  SECTION("resume never creates a database") {
+    const CliOutcome outcome = RunCli(dir, "resume --db missing.db --run short");
+    CHECK(outcome.exit_code == 1);
+    CHECK(outcome.err.find("missing.db: no such database") != std::string::npos);
+    CHECK_FALSE(std::filesystem::exists(dir / "missing.db"));
+  }
   SECTION("resume of an unknown run names the known ones") {
     REQUIRE(RunCli(dir,
                    "optimize --task drawer --episodes 8 --eval-episodes 4 --deep-eval-episodes 4 "
@@ -302,11 +308,14 @@ TEST_CASE("a stored incumbent is exported and re-evaluated exactly", "[integrati
   const std::string run =
       "optimize --task drawer --episodes 160 --eval-episodes 8 --deep-eval-episodes 8 "
       "--demo-count 6 --seed 3 --run short";
-  REQUIRE(RunCli(dir, run).exit_code == 0);
+  const CliOutcome optimized = RunCli(dir, run + " --format json");
+  REQUIRE(optimized.exit_code == 0);
   const RunHistory history = Load(dir, "short");
-  // The held-out seeds of run seed 3 are EpisodeSeeds(DeriveSeed(3, 2), n),
-  // which is what `evaluate --seed DeriveSeed(3, 2)` runs.
-  const std::string held_out = " --episodes 8 --seed " + std::to_string(DeriveSeed(3, 2));
+  // The run prints the seed S whose EpisodeSeeds(S, n) are its held-out
+  // episodes (DeriveSeed(run seed, 2)): what `evaluate --seed S` runs.
+  const std::uint64_t held_out_seed = nlohmann::json::parse(optimized.out)["held_out_seed"];
+  CHECK(held_out_seed == DeriveSeed(3, 2));
+  const std::string held_out = " --episodes 8 --seed " + std::to_string(held_out_seed);
   for (const EvaluationRecord& evaluation : history.evaluations) {
     INFO("evaluation " << evaluation.number);
     const CliOutcome outcome =
@@ -324,6 +333,10 @@ TEST_CASE("a stored incumbent is exported and re-evaluated exactly", "[integrati
                                           " --format json");
   REQUIRE(file.exit_code == 0);
   CHECK(nlohmann::json::parse(file.out)["successes"] == history.evaluations.back().successes);
+  const CliOutcome inspected = RunCli(dir, "inspect --policy incumbent.json");
+  REQUIRE(inspected.exit_code == 0);
+  CHECK(inspected.out.find("fit: none recorded") != std::string::npos);
+  CHECK(inspected.out.find("run 'short' evaluation") != std::string::npos);
   CheckFails(RunCli(dir, "export --run short --evaluation 42 --out x.json"), 2, "export",
              "no deep evaluation 42");
   CheckFails(RunCli(dir, "evaluate --run nope"), 1, "evaluate", "no run named 'nope'");

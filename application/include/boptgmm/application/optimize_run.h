@@ -71,7 +71,8 @@ struct OptimizeOutcome {
   std::string run;
   /// True when the run existed before this call.
   bool resumed = false;
-  /// Trials and training episodes stored.
+  /// Trials stored (pending and invalid ones included) and training
+  /// episodes stored.
   int trials = 0;
   int training_episodes = 0;
   /// Episodes this call ran (training and evaluation).

@@ -94,6 +94,9 @@ std::string DescribeDifference(const RunConfiguration& stored, const RunConfigur
 /// The run seed's independent streams.
 std::uint64_t TrainingEpisodeSeed(std::uint64_t run_seed, int trial, int index);
 std::uint64_t HeldOutEpisodeSeed(std::uint64_t run_seed, int index);
+/// The seed S with HeldOutEpisodeSeed(run_seed, i) = EpisodeSeeds(S, n)[i], so
+/// that `bopt-gmm evaluate --seed S` runs a run's held-out episodes.
+std::uint64_t HeldOutSeed(std::uint64_t run_seed);
 std::uint64_t OptimizerSeed(std::uint64_t run_seed);
 std::uint64_t RefitSeed(std::uint64_t run_seed, int batch);
 
