@@ -391,7 +391,13 @@ struct Wiring {
 void AddComponents(ComponentGraph& graph, Wiring& w, Plan& plan) {
   graph.Add("logger", {}, [&] { w.log = std::make_unique<Logger>(std::cerr, plan.log_level); },
             [&] { w.log.reset(); });
-  graph.Add("signal-handler", {"logger"}, [&] { w.signals = std::make_unique<SignalStopRequest>(); },
+  graph.Add("signal-handler", {"logger"},
+            [&] {
+              w.signals = std::make_unique<SignalStopRequest>();
+              // Output piped into `head` must not kill a run between two writes:
+              // a closed pipe then only fails the write (progress never throws).
+              std::signal(SIGPIPE, SIG_IGN);
+            },
             [&] { w.signals.reset(); });
   graph.Add("clock", {}, [&] { w.clock = std::make_unique<SystemClock>(); },
             [&] { w.clock.reset(); });
