@@ -431,6 +431,8 @@ class Driver {
     options.strategy = settings_.strategy;
     options.recommendation.cost_scale = 1.0;
     options.recommendation.episodes_per_trial = settings_.episodes_per_trial;
+    options.recommendation.confidence = settings_.recommendation_confidence;
+    options.recommendation.prior_strength = settings_.recommendation_prior_strength;
     Optimizer optimizer(SearchSpace::FromUpdateSpace(space), options,
                         OptimizerSeed(settings_.seed));
     int evaluation = 1;

@@ -130,6 +130,10 @@ bool OptimizeSettings::IsValid(std::string* error) const {
     why << "deep evaluation episodes = " << deep_eval_episodes << " (need >= 1)";
   } else if (target_success && !(*target_success > 0.0 && *target_success <= 1.0)) {
     why << "target success = " << *target_success << " (need 0 < target <= 1)";
+  } else if (!(recommendation_confidence > 0.0 && recommendation_confidence < 1.0)) {
+    why << "recommendation confidence = " << recommendation_confidence << " (need 0 < c < 1)";
+  } else if (!(recommendation_prior_strength > 0.0) || !std::isfinite(recommendation_prior_strength)) {
+    why << "recommendation prior strength = " << recommendation_prior_strength << " (need > 0)";
   } else if (online_eval_interval < 1) {
     why << "online evaluation interval = " << online_eval_interval << " (need >= 1)";
   } else {
@@ -165,6 +169,8 @@ RunConfiguration ToConfiguration(const OptimizeSettings& settings, const RunConf
       {"update.velocity_mean_bound", Exact(update.velocity_mean_bound)},
       {"update.sigma", Exact(update.sigma)},
       {"strategy", StrategyName(settings.strategy)},
+      {"recommendation.confidence", Exact(settings.recommendation_confidence)},
+      {"recommendation.prior_strength", Exact(settings.recommendation_prior_strength)},
       {"online.eval_interval", std::to_string(settings.online_eval_interval)},
       {"refit.components", std::to_string(em.num_components)},
       {"refit.max_iter", std::to_string(em.max_iter)},
@@ -210,6 +216,8 @@ OptimizeSettings SettingsFromConfiguration(const RunConfiguration& configuration
     Reader::Malformed("strategy", strategy, "smac or random");
   }
   settings.strategy = strategy == "smac" ? StrategyKind::kSmac : StrategyKind::kRandom;
+  settings.recommendation_confidence = in.Double("recommendation.confidence");
+  settings.recommendation_prior_strength = in.Double("recommendation.prior_strength");
   settings.online_eval_interval = in.Int("online.eval_interval");
   settings.refit_em.num_components = in.Int("refit.components");
   settings.refit_em.max_iter = in.Int("refit.max_iter");

@@ -134,6 +134,10 @@ po::options_description OptimizeOptions() {
        "eig factors in [1-S, 1+S], rotations in [-S, S] rad")
       ("strategy", po::value<std::string>()->value_name("S")->default_value("smac"),
        "smac (random-forest BO) or random (random search)")
+      ("confidence", po::value<double>()->value_name("C")->default_value(0.95),
+       "confidence that a point beats the base before it becomes the incumbent")
+      ("prior-strength", po::value<double>()->value_name("E")->default_value(16.0),
+       "weight in episodes of the prior centring every point on the base's success rate")
       ("episodes", po::value<int>()->value_name("N")->default_value(500),
        "training-episode budget")
       ("eval-episodes", po::value<int>()->value_name("J")->default_value(8),
@@ -288,6 +292,9 @@ Plan PlanFromFlags(const Invocation& in) {
     throw UsageError("--strategy must be smac or random, got '" + strategy + "'");
   }
   settings.strategy = strategy == "smac" ? StrategyKind::kSmac : StrategyKind::kRandom;
+  settings.recommendation_confidence = RequireFinite(Get<double>(in, "confidence"), "--confidence");
+  settings.recommendation_prior_strength =
+      RequireFinite(Get<double>(in, "prior-strength"), "--prior-strength");
   settings.training_episodes = PositiveFlag(in, "episodes");
   settings.episodes_per_trial = PositiveFlag(in, "eval-episodes");
   settings.deep_eval_episodes = PositiveFlag(in, "deep-eval-episodes");

@@ -41,6 +41,12 @@ struct OptimizeSettings {
   UpdateSpaceOptions update = DefaultUpdateSpace();
   /// The optimiser's strategy (kBayesian).
   StrategyKind strategy = StrategyKind::kSmac;
+  /// The recommendation rule's one-sided confidence that a point beats the
+  /// base before it becomes the incumbent, in (0, 1), and the weight (in
+  /// episodes) of the prior that centres every point on the base's success
+  /// rate, > 0 (RecommendationOptions; kBayesian).
+  double recommendation_confidence = 0.95;
+  double recommendation_prior_strength = 16.0;
   /// Training-episode budget: trials run while another whole trial fits.
   int training_episodes = 500;
   /// Episodes per trial (j); the trial's cost is 1 − successes / j.
