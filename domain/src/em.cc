@@ -495,11 +495,35 @@ BOPTGMM_EM_INLINE void LogSumExpBody(double* resp, Eigen::Index n, Eigen::Index 
 // column-major n×d `x`: distance[n] = min_k ‖x_n − c_k‖² (summed over
 // coordinates in order) and label[n] = the first k attaining it, for the
 // column-major d×K `centres`.
-template <typename V>
+template <int kD, typename V>
 BOPTGMM_EM_INLINE void NearestCentresBody(const double* x, Eigen::Index n, Eigen::Index d,
                                           const double* centres, Eigen::Index k_count,
                                           double* distance, double* label) {
   constexpr Eigen::Index kWidth = static_cast<Eigen::Index>(sizeof(V) / sizeof(double));
+  if constexpr (kD > 0) {
+    // Unrolled for D = kD: the tile's coordinates stay in registers for all
+    // K centres; the same operations in the same order as the loop below.
+    for (Eigen::Index start = 0; start < n; start += kWidth) {
+      std::array<V, kD> xt;
+      for (int i = 0; i < kD; ++i) xt[i] = LoadAs<V>(x + i * n + start);
+      V best = BroadcastAs<V>(std::numeric_limits<double>::infinity());
+      V best_k = BroadcastAs<V>(0.0);
+      for (Eigen::Index k = 0; k < k_count; ++k) {
+        V sum = BroadcastAs<V>(0.0);
+        ForEach<kD>([&](auto i_constant) {
+          constexpr int i = decltype(i_constant)::value;
+          const V diff = xt[i] - BroadcastAs<V>(centres[i + k * kD]);
+          sum += diff * diff;
+        });
+        const auto closer = sum < best;
+        best = closer ? sum : best;
+        best_k = closer ? BroadcastAs<V>(static_cast<double>(k)) : best_k;
+      }
+      std::memcpy(distance + start, &best, sizeof(V));
+      std::memcpy(label + start, &best_k, sizeof(V));
+    }
+    return;
+  }
   for (Eigen::Index start = 0; start < n; start += kWidth) {
     V best = BroadcastAs<V>(std::numeric_limits<double>::infinity());
     V best_k = BroadcastAs<V>(0.0);
@@ -570,20 +594,23 @@ struct Kernels {
 #endif
 };
 
+template <int kD>
 void NearestCentres(const double* x, Eigen::Index n, Eigen::Index d, const double* centres,
                     Eigen::Index k_count, double* distance, double* label) {
-  NearestCentresBody<Vector2>(x, n, d, centres, k_count, distance, label);
+  NearestCentresBody<kD, Vector2>(x, n, d, centres, k_count, distance, label);
 }
 #if BOPTGMM_EM_HAS_AVX2_KERNELS
+template <int kD>
 BOPTGMM_EM_AVX2 void NearestCentresAvx2(const double* x, Eigen::Index n, Eigen::Index d,
                                         const double* centres, Eigen::Index k_count,
                                         double* distance, double* label) {
-  NearestCentresBody<Vector4>(x, n, d, centres, k_count, distance, label);
+  NearestCentresBody<kD, Vector4>(x, n, d, centres, k_count, distance, label);
 }
+template <int kD>
 BOPTGMM_EM_AVX512 void NearestCentresAvx512(const double* x, Eigen::Index n, Eigen::Index d,
                                             const double* centres, Eigen::Index k_count,
                                             double* distance, double* label) {
-  NearestCentresBody<Vector8>(x, n, d, centres, k_count, distance, label);
+  NearestCentresBody<kD, Vector8>(x, n, d, centres, k_count, distance, label);
 }
 #endif
 
@@ -624,18 +651,18 @@ void SelectKernels(KernelIsa isa, LogDensitiesKernel* log_densities, MomentsKern
   *log_densities = &Kernels<kD>::LogDensities;
   *moments = &Kernels<kD>::Moments;
   *log_sum_exp = &LogSumExp;
-  *nearest_centres = &NearestCentres;
+  *nearest_centres = &NearestCentres<kD>;
 #if BOPTGMM_EM_HAS_AVX2_KERNELS
   if (isa == KernelIsa::kAvx2) {
     *log_densities = &Kernels<kD>::LogDensitiesAvx2;
     *moments = &Kernels<kD>::MomentsAvx2;
     *log_sum_exp = &LogSumExpAvx2;
-    *nearest_centres = &NearestCentresAvx2;
+    *nearest_centres = &NearestCentresAvx2<kD>;
   } else if (isa == KernelIsa::kAvx512) {
     *log_densities = &Kernels<kD>::LogDensitiesAvx512;
     *moments = &Kernels<kD>::MomentsAvx512;
     *log_sum_exp = &LogSumExpAvx512;
-    *nearest_centres = &NearestCentresAvx512;
+    *nearest_centres = &NearestCentresAvx512<kD>;
   }
 #else
   (void)isa;
@@ -693,17 +720,12 @@ class EmRun {
         n_padded_((samples.rows() + kTile - 1) / kTile * kTile),
         d_(samples.cols()),
         k_(options.num_components),
-        x_padded_(n_padded_, d_),
         resp_(n_padded_, k_),
-        resp_trial_(n_padded_, k_),
         row_max_(n_padded_),
         row_sum_(n_padded_),
-        sample_scratch_(n_),
-        candidate_distances_(n_),
-        closest_(n_),
-        cumulative_(n_),
+        candidate_centre_(d_),
+        closest_(n_padded_),
         labels_(static_cast<std::size_t>(n_)),
-        nearest_(static_cast<std::size_t>(n_)),
         first_(d_),
         second_(Packed(static_cast<int>(d_), 0)),
         reference_(d_),
@@ -714,8 +736,17 @@ class EmRun {
                                            1000.0 / std::log2(static_cast<double>(k_))));
     block_products_.resize((n_ + log_block_ - 1) / log_block_);
     // Padding rows repeat the last sample (finite) and always get zero responsibility.
-    x_padded_.topRows(n_) = samples;
-    for (Eigen::Index n = n_; n < n_padded_; ++n) x_padded_.row(n) = samples.row(n_ - 1);
+    // When N is a whole number of tiles the caller's matrix is used as it is.
+    if (n_padded_ == n_) {
+      x_data_ = samples.data();
+    } else {
+      x_padded_.resize(n_padded_, d_);
+      x_padded_.topRows(n_) = samples;
+      for (Eigen::Index n = n_; n < n_padded_; ++n) x_padded_.row(n) = samples.row(n_ - 1);
+      x_data_ = x_padded_.data();
+    }
+    // Only SQUAREM evaluates candidates into a second buffer.
+    if (options.acceleration == EmAcceleration::kSquarem) resp_trial_.resize(n_padded_, k_);
     const KernelIsa isa = ChooseKernelIsa(options.kernels);
     switch (d_) {
       case 2: SelectKernels<2>(isa, &log_densities_, &moments_, &log_sum_exp_, &nearest_centres_); break;
@@ -738,14 +769,12 @@ class EmRun {
         if (!(scale_(i) > 0.0)) scale_(i) = 1.0;  // a constant column
       }
     }
-    standardised_ = (samples.rowwise() - offset_.transpose()).array().rowwise() /
-                    scale_.transpose().array();
     standardised_padded_.resize(n_padded_, d_);
-    standardised_padded_.topRows(n_) = standardised_;
+    standardised_padded_.topRows(n_) = (samples.rowwise() - offset_.transpose()).array().rowwise() /
+                                       scale_.transpose().array();
     for (Eigen::Index n = n_; n < n_padded_; ++n) {
-      standardised_padded_.row(n) = standardised_.row(n_ - 1);
+      standardised_padded_.row(n) = standardised_padded_.row(n_ - 1);
     }
-    assign_distance_.resize(n_padded_);
     assign_label_.resize(n_padded_);
     // Rounding-noise floor for Cholesky pivots, per coordinate.
     pivot_floor_ =
@@ -760,13 +789,16 @@ class EmRun {
     log_weights_.resize(k_);
     // SQUAREM measures steps in units of the data (column standard
     // deviations), so the step length does not depend on the units of s and ṡ.
-    inverse_scale_ = ((samples.rowwise() - offset_.transpose()).colwise().squaredNorm().transpose() /
-                      static_cast<double>(n_))
-                         .cwiseSqrt();
-    for (Eigen::Index i = 0; i < d_; ++i) {
-      inverse_scale_(i) = inverse_scale_(i) > 0.0 ? 1.0 / inverse_scale_(i) : 1.0;
+    if (options.acceleration == EmAcceleration::kSquarem) {
+      inverse_scale_ =
+          ((samples.rowwise() - offset_.transpose()).colwise().squaredNorm().transpose() /
+           static_cast<double>(n_))
+              .cwiseSqrt();
+      for (Eigen::Index i = 0; i < d_; ++i) {
+        inverse_scale_(i) = inverse_scale_(i) > 0.0 ? 1.0 / inverse_scale_(i) : 1.0;
+      }
+      shifted_.resize(d_, d_);
     }
-    shifted_.resize(d_, d_);
   }
 
   // k-means++ seeds and Lloyd refinement for one restart; the clusters are
@@ -1052,40 +1084,48 @@ class EmRun {
   // 2 + ⌊ln K⌋ candidates per centre): each new centre is drawn with
   // probability proportional to the squared distance to the nearest chosen
   // centre, keeping the candidate that lowers the total the most.
+  //
+  // Every buffer here is free outside k-means and rewritten before use, so
+  // seeding borrows EM's: the running sums live in resp_, the candidates'
+  // distances in the E-step's two per-sample vectors (fewer fresh pages per fit).
   void SeedCentres(RandomEngine& rng) {
+    double* const cumulative = resp_.data();
+    Eigen::VectorXd& best_distances = row_max_;
+    Eigen::VectorXd& candidate_distances = row_sum_;
     centres_.resize(d_, k_);
     const int trials = 2 + static_cast<int>(std::log(static_cast<double>(k_)));
     const auto first = static_cast<Eigen::Index>(UniformIndex(rng, static_cast<std::uint64_t>(n_)));
-    centres_.col(0) = standardised_.row(first).transpose();
-    SquaredDistances(centres_.col(0), closest_);
-    double potential = closest_.sum();
+    centres_.col(0) = standardised_padded_.row(first).transpose();
+    SquaredDistances(centres_.col(0).data(), closest_);
+    double potential = closest_.head(n_).sum();
     for (Eigen::Index c = 1; c < k_; ++c) {
-      std::partial_sum(closest_.data(), closest_.data() + n_, cumulative_.data());
+      std::partial_sum(closest_.data(), closest_.data() + n_, cumulative);
       double best_potential = std::numeric_limits<double>::infinity();
       Eigen::Index best = 0;
       for (int t = 0; t < trials; ++t) {
         Eigen::Index candidate;
         if (potential > 0.0) {
-          const double u = UniformUnit(rng) * cumulative_(n_ - 1);
-          candidate = std::upper_bound(cumulative_.data(), cumulative_.data() + n_, u) -
-                      cumulative_.data();
+          const double u = UniformUnit(rng) * cumulative[n_ - 1];
+          candidate = std::upper_bound(cumulative, cumulative + n_, u) - cumulative;
           candidate = std::min(candidate, n_ - 1);
         } else {
           // Every sample coincides with a centre: any choice is as good.
           candidate =
               static_cast<Eigen::Index>(UniformIndex(rng, static_cast<std::uint64_t>(n_)));
         }
-        SquaredDistances(standardised_.row(candidate).transpose(), candidate_distances_);
-        const double candidate_potential = candidate_distances_.cwiseMin(closest_).sum();
+        candidate_centre_ = standardised_padded_.row(candidate).transpose();
+        SquaredDistances(candidate_centre_.data(), candidate_distances);
+        const double candidate_potential =
+            candidate_distances.head(n_).cwiseMin(closest_.head(n_)).sum();
         if (candidate_potential < best_potential) {
           best_potential = candidate_potential;
           best = candidate;
-          sample_scratch_ = candidate_distances_;
+          best_distances.swap(candidate_distances);  // kept; the other is overwritten next
         }
       }
-      centres_.col(c) = standardised_.row(best).transpose();
-      closest_ = closest_.cwiseMin(sample_scratch_);
-      potential = closest_.sum();
+      centres_.col(c) = standardised_padded_.row(best).transpose();
+      closest_.head(n_) = closest_.head(n_).cwiseMin(best_distances.head(n_));
+      potential = closest_.head(n_).sum();
     }
   }
 
@@ -1103,7 +1143,7 @@ class EmRun {
       centres_.setZero();
       for (Eigen::Index n = 0; n < n_; ++n) {
         const Eigen::Index label = labels_[static_cast<std::size_t>(n)];
-        centres_.col(label) += standardised_.row(n).transpose();
+        centres_.col(label) += standardised_padded_.row(n).transpose();
         ++counts[static_cast<std::size_t>(label)];
       }
       for (Eigen::Index k = 0; k < k_; ++k) {
@@ -1119,11 +1159,11 @@ class EmRun {
         }
         if (farthest < 0) continue;  // every sample sits on a centre already
         const Eigen::Index old = labels_[static_cast<std::size_t>(farthest)];
-        centres_.col(old) -= standardised_.row(farthest).transpose();
+        centres_.col(old) -= standardised_padded_.row(farthest).transpose();
         --counts[static_cast<std::size_t>(old)];
         labels_[static_cast<std::size_t>(farthest)] = k;
         counts[static_cast<std::size_t>(k)] = 1;
-        centres_.col(k) = standardised_.row(farthest).transpose();
+        centres_.col(k) = standardised_padded_.row(farthest).transpose();
         closest_(farthest) = 0.0;
       }
       for (Eigen::Index k = 0; k < k_; ++k) {
@@ -1139,21 +1179,25 @@ class EmRun {
   // sets closest_ to the squared distance; returns whether any label changed.
   bool AssignLabels() {
     nearest_centres_(standardised_padded_.data(), n_padded_, d_, centres_.data(), k_,
-                     assign_distance_.data(), assign_label_.data());
-    closest_ = assign_distance_.head(n_);
+                     closest_.data(), assign_label_.data());
+    bool changed = false;
     for (Eigen::Index n = 0; n < n_; ++n) {
-      nearest_[static_cast<std::size_t>(n)] = static_cast<Eigen::Index>(assign_label_(n));
+      const auto label = static_cast<Eigen::Index>(assign_label_(n));
+      Eigen::Index& current = labels_[static_cast<std::size_t>(n)];
+      changed = changed || label != current;
+      current = label;
     }
-    const bool changed = nearest_ != labels_;
-    labels_ = nearest_;
     return changed;
   }
 
-  // out(n) = ‖x_n − c‖².
-  template <typename Centre>
-  void SquaredDistances(const Centre& c, Eigen::VectorXd& out) const {
-    out.setZero();
-    for (Eigen::Index i = 0; i < d_; ++i) out.array() += (standardised_.col(i).array() - c(i)).square();
+  // out(n) = ‖x_n − c‖² for the first N entries (the D coordinates at c).
+  // Column passes, not the assignment kernel with one centre: that was slower here.
+  void SquaredDistances(const double* c, Eigen::VectorXd& out) const {
+    auto head = out.head(n_).array();
+    head.setZero();
+    for (Eigen::Index i = 0; i < d_; ++i) {
+      head += (standardised_padded_.col(i).head(n_).array() - c[i]).square();
+    }
   }
 
   // Responsibilities into resp_ (overwriting the log densities in place);
@@ -1163,7 +1207,7 @@ class EmRun {
   double EStep(int iteration, bool strict) {
     const int d = static_cast<int>(d_);
     for (Eigen::Index k = 0; k < k_; ++k) {
-      log_densities_(x_padded_.data(), n_padded_, d, mixture_.means.col(k).data(),
+      log_densities_(x_data_, n_padded_, d, mixture_.means.col(k).data(),
                      mixture_.factors[static_cast<std::size_t>(k)].data(),
                      mixture_.inverse_pivots.col(k).data(), mixture_.log_norms(k),
                      resp_.col(k).data(), scratch_.data());
@@ -1203,7 +1247,7 @@ class EmRun {
       // mean moves little (see the check below).
       reference_ = mixture_.means.col(k);
       double mass = 0.0;
-      moments_(x_padded_.data(), n_padded_, d, resp_.col(k).data(), reference_.data(), &mass,
+      moments_(x_data_, n_padded_, d, resp_.col(k).data(), reference_.data(), &mass,
                first_.data(), second_.data(), scratch_.data());
       mass_(k) = mass;
       if (!(mass >= std::numeric_limits<double>::min())) continue;
@@ -1217,7 +1261,7 @@ class EmRun {
       }
       if (recentre) {
         reference_ += first_ / mass;
-        moments_(x_padded_.data(), n_padded_, d, resp_.col(k).data(), reference_.data(), &mass,
+        moments_(x_data_, n_padded_, d, resp_.col(k).data(), reference_.data(), &mass,
                  first_.data(), second_.data(), scratch_.data());
       }
       Eigen::MatrixXd& sigma = mixture_.covariances[static_cast<std::size_t>(k)];
@@ -1297,7 +1341,8 @@ class EmRun {
   TileScratch scratch_;
 
   Mixture mixture_;
-  Eigen::MatrixXd x_padded_;  // n_padded × D working copy
+  const double* x_data_ = nullptr;  // n_padded × D: the samples, or x_padded_
+  Eigen::MatrixXd x_padded_;        // padded copy when N is not a whole number of tiles
   Eigen::MatrixXd resp_;      // n_padded × K: log densities, then responsibilities
   Eigen::MatrixXd resp_trial_;  // the other buffer, for an extrapolated candidate's E-step
   // SQUAREM: the cycle's first two iterates and the plain EM point, and the
@@ -1318,17 +1363,13 @@ class EmRun {
   // coordinates.
   Eigen::VectorXd offset_;        // column means
   Eigen::VectorXd scale_;         // 1, or the column standard deviations (1 if constant)
-  Eigen::MatrixXd standardised_;  // N×D, (x − offset) / scale
-  Eigen::MatrixXd standardised_padded_;  // the same, padded to whole tiles
-  Eigen::VectorXd assign_distance_;      // n_padded: AssignLabels' kernel output
+  Eigen::MatrixXd standardised_padded_;  // N×D (x − offset) / scale, padded to whole tiles
   Eigen::VectorXd assign_label_;
   Eigen::MatrixXd centres_;       // D×K
-  Eigen::VectorXd sample_scratch_;
-  Eigen::VectorXd candidate_distances_;
+  Eigen::VectorXd candidate_centre_;  // D: a seeding candidate's coordinates
+  // Squared distance of every padded sample to its nearest centre (sums use the first N).
   Eigen::VectorXd closest_;
-  Eigen::VectorXd cumulative_;
   std::vector<Eigen::Index> labels_;
-  std::vector<Eigen::Index> nearest_;
   // M-step moments of one component.
   Eigen::VectorXd first_;
   Eigen::VectorXd second_;
@@ -1382,6 +1423,7 @@ EmResult FitGmm(const Eigen::MatrixXd& samples, int state_dim, const EmOptions& 
   // to the earlier restart: skipping it changes no result, only the time.
   std::vector<std::vector<Eigen::Index>> seen_labels;
   std::vector<Eigen::MatrixXd> seen_centres;
+  int distinct = 0;
   for (int r = 0; r < options.n_init; ++r) {
     RandomEngine stream(DeriveSeed(base_seed, static_cast<std::uint64_t>(r)));
     run.Initialise(stream);
@@ -1396,8 +1438,12 @@ EmResult FitGmm(const Eigen::MatrixXd& samples, int state_dim, const EmOptions& 
       runs.push_back(std::move(skipped));
       continue;
     }
-    seen_labels.push_back(run.labels());
-    seen_centres.push_back(run.centres());
+    ++distinct;
+    // Only a later restart can repeat this one.
+    if (r + 1 < options.n_init) {
+      seen_labels.push_back(run.labels());
+      seen_centres.push_back(run.centres());
+    }
     runs.push_back(run.Start(r, burn_in));
   }
   if (race) {
@@ -1448,7 +1494,7 @@ EmResult FitGmm(const Eigen::MatrixXd& samples, int state_dim, const EmOptions& 
   summary.extrapolations_rejected = best.extrapolations_rejected;
   summary.step_cuts_covariance = best.step_cuts_covariance;
   summary.step_cuts_weights = best.step_cuts_weights;
-  summary.distinct_initialisations = static_cast<int>(seen_labels.size());
+  summary.distinct_initialisations = distinct;
   const double n = static_cast<double>(samples.rows());
   const double d = static_cast<double>(samples.cols());
   const double p = k_count * d * (d + 1.0) / 2.0 + k_count * d + k_count - 1.0;
