@@ -8,7 +8,7 @@
 # BIN defaults to build/bin/bopt-gmm, OUT_DIR to a fresh temporary directory,
 # SEEDS to "0 1 2 3 4", METHODS to "bopt online-gmm". A method is "bopt" (the
 # default update space), "online-gmm", or "bopt:OPS:BLOCK" for another update
-# space, e.g. "bopt:weights+eig:state".
+# space, e.g. "bopt:weights+eig:state". Needs python3 to read the JSON output.
 set -euo pipefail
 bin=${1:-build/bin/bopt-gmm}
 out=${2:-$(mktemp -d)}
