@@ -613,6 +613,15 @@ OptimizeOutcome OptimizeRun::Run(const OptimizeRequest& request) {
 
   std::optional<RunRecord> record = ports_.store.FindRun(request.run);
   const bool resumed = record.has_value();
+  if (!record && ports_.stop.requested()) {
+    // Stopped while the caller prepared the run (e.g. recording demos):
+    // store nothing rather than a run that never started.
+    OptimizeOutcome outcome;
+    outcome.ending = RunEnding::kInterrupted;
+    outcome.run = request.run;
+    outcome.message = "stopped before the run started; nothing was stored";
+    return outcome;
+  }
   if (!record) {
     RunDefinition definition;
     definition.name = request.run;

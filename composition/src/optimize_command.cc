@@ -564,8 +564,12 @@ int Execute(Plan& plan, const std::optional<OptimizeRequest>& request_template) 
   w.progress.reset();  // ends the live line before the summary
   PrintOutcome(plan, *outcome);
   if (outcome->ending == RunEnding::kInterrupted) {
-    std::cerr << "bopt-gmm: interrupted; everything run so far is stored. Continue with:\n  "
-              << ResumeCommand(plan) << "\n";
+    if (w.store->FindRun(plan.run)) {
+      std::cerr << "bopt-gmm: interrupted; everything run so far is stored. Continue with:\n  "
+                << ResumeCommand(plan) << "\n";
+    } else {
+      std::cerr << "bopt-gmm: interrupted before the run started; nothing was stored\n";
+    }
     return InterruptedExitCode(*w.signals);
   }
   return kExitSuccess;

@@ -445,6 +445,16 @@ TEST_CASE("resuming an unknown run names the known ones", "[application][optimiz
                                                    Catch::Contains("reach-1"));
 }
 
+TEST_CASE("a stop requested before a new run starts stores nothing", "[application][optimize]") {
+  InMemoryTrialStore store;
+  Harness harness(store, 1, 0);  // the stop is requested from the start
+  const OptimizeOutcome outcome = harness.run.Run(SmallRequest());
+  CHECK(outcome.ending == RunEnding::kInterrupted);
+  CHECK(outcome.episodes_run == 0);
+  CHECK(store.ListRuns().empty());
+  CHECK(store.committed_writes() == 0);
+}
+
 TEST_CASE("invalid settings store nothing", "[application][optimize]") {
   InMemoryTrialStore store;
   Harness harness(store);

@@ -109,7 +109,9 @@ class OptimizeRun {
   OptimizeRun& operator=(const OptimizeRun&) = delete;
 
   /// Starts `request.run`; when the store already has a run of that name
-  /// with the same configuration and base policy, continues it instead.
+  /// with the same configuration and base policy, continues it instead. A
+  /// stop already requested when a new run would be created stores nothing
+  /// and returns kInterrupted.
   /// @throws InvalidArgument for invalid settings, run name, or a base
   ///         policy whose state dimension is not 3 (nothing is stored).
   /// @throws RunMismatchError when the stored run differs from the request.
