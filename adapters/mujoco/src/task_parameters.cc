@@ -68,59 +68,48 @@ bool MujocoControllerParameters::IsValid(std::string* error) const {
 std::vector<std::string> MujocoTaskNames() { return {"hatch", "drawer", "door"}; }
 
 MujocoTaskParameters DefaultTaskParameters(std::string_view task_name) {
-  MujocoTaskParameters p;  // progress_unit stays "m" except for the door
-  if (task_name == "hatch") {
-    // Ranges of the reference implementation (REFERENCE.md §2).
-    p.name = "hatch";
-    p.model_file = "hatch.xml";
+  const bool hatch = task_name == "hatch";
+  const bool drawer = task_name == "drawer";
+  const bool door = task_name == "door";
+  if (!hatch && !drawer && !door) {
+    std::string known;
+    for (const std::string& name : MujocoTaskNames()) known += (known.empty() ? "" : ", ") + name;
+    throw InvalidArgument("unknown task '" + std::string(task_name) + "' (known: " + known + ")");
+  }
+  // Ranges of the reference implementation (REFERENCE.md §2); the lateral
+  // and vertical ranges are the same for every task.
+  MujocoTaskParameters p;
+  p.name = std::string(task_name);
+  p.model_file = p.name + ".xml";
+  p.object_y = {-0.10, 0.10};
+  p.object_z = 0.20;
+  p.start_y = {-0.05, 0.05};
+  p.start_z = {0.30, 0.35};
+  if (hatch) {
     p.success_threshold = 0.15;
     p.object_x = {0.30, 0.35};
-    p.object_y = {-0.10, 0.10};
-    p.object_z = 0.20;
     p.start_x = {0.35, 0.45};
-    p.start_y = {-0.05, 0.05};
-    p.start_z = {0.30, 0.35};
     p.workspace_low = Eigen::Vector3d(-0.20, -0.30, -0.05);
     p.workspace_high = Eigen::Vector3d(0.45, 0.30, 0.30);
     return p;
   }
-  if (task_name == "drawer") {
-    p.name = "drawer";
-    p.model_file = "drawer.xml";
+  // The drawer and the door stand in the same place; the door swings wider.
+  p.object_x = {0.50, 0.55};
+  p.start_x = {0.30, 0.40};
+  p.workspace_low = Eigen::Vector3d(-0.45, -0.30, -0.12);
+  p.workspace_high = Eigen::Vector3d(0.20, door ? 0.40 : 0.30, 0.30);
+  if (drawer) {
     p.success_threshold = 0.18;
-    p.object_x = {0.50, 0.55};
-    p.object_y = {-0.10, 0.10};
-    p.object_z = 0.20;
-    p.start_x = {0.30, 0.40};
-    p.start_y = {-0.05, 0.05};
-    p.start_z = {0.30, 0.35};
-    p.workspace_low = Eigen::Vector3d(-0.45, -0.30, -0.12);
-    p.workspace_high = Eigen::Vector3d(0.20, 0.30, 0.30);
     return p;
   }
-  if (task_name == "door") {
-    p.name = "door";
-    p.model_file = "door.xml";
-    p.success_threshold = 35.0 * M_PI / 180.0;
-    p.progress_unit = "rad";
-    p.object_x = {0.50, 0.55};
-    p.object_y = {-0.10, 0.10};
-    p.object_z = 0.20;
-    p.start_x = {0.30, 0.40};
-    p.start_y = {-0.05, 0.05};
-    p.start_z = {0.30, 0.35};
-    p.workspace_low = Eigen::Vector3d(-0.45, -0.30, -0.12);
-    p.workspace_high = Eigen::Vector3d(0.20, 0.40, 0.30);
-    p.has_latch = true;
-    p.latch_release = 0.3;  // half of the handle's 0.6 rad range
-    p.latch_hold_angle = 0.05;
-    p.latch_stiffness = 1000.0;
-    p.latch_damping = 10.0;
-    return p;
-  }
-  std::string known;
-  for (const std::string& name : MujocoTaskNames()) known += (known.empty() ? "" : ", ") + name;
-  throw InvalidArgument("unknown task '" + std::string(task_name) + "' (known: " + known + ")");
+  p.success_threshold = 35.0 * M_PI / 180.0;
+  p.progress_unit = "rad";
+  p.has_latch = true;
+  p.latch_release = 0.3;  // half of the handle's 0.6 rad range
+  p.latch_hold_angle = 0.05;
+  p.latch_stiffness = 1000.0;
+  p.latch_damping = 10.0;
+  return p;
 }
 
 }  // namespace boptgmm
