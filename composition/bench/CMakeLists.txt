@@ -10,7 +10,7 @@ add_executable(bopt-gmm-bench
   bench_calibrate.cc
 )
 # The allocation counter proves the timed GMR loops allocate nothing.
-target_link_libraries(bopt-gmm-bench PRIVATE boptgmm::domain boptgmm_allocation_counter)
+target_link_libraries(bopt-gmm-bench PRIVATE boptgmm::domain boptgmm_allocation_counter boptgmm_test_models)
 boptgmm_layer_options(bopt-gmm-bench)
 target_link_libraries(bopt-gmm-bench PRIVATE boptgmm::adapter_mujoco boptgmm::infrastructure)
 target_sources(bopt-gmm-bench PRIVATE bench_trial_store.cc)

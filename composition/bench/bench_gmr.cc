@@ -23,6 +23,7 @@
 #include "boptgmm/domain/random.h"
 // The test suite's malloc/operator new counter, compiled into this program too.
 #include "allocation_counter.h"
+#include "random_gmm.h"
 
 namespace boptgmm::bench {
 namespace {
@@ -81,31 +82,6 @@ bool ParseOptions(int argc, char** argv, Options* options, bool* help) {
     }
   }
   return true;
-}
-
-// A random full-covariance mixture like a fitted skill: state means in a
-// 20 cm box, component scales 1–5 cm, random s–ṡ correlations.
-Gmm RandomGmm(RandomEngine& rng, int num_components) {
-  const int d = 2 * kStateDim;
-  Eigen::VectorXd weights(num_components);
-  std::vector<Eigen::VectorXd> means;
-  std::vector<Eigen::MatrixXd> covariances;
-  for (int k = 0; k < num_components; ++k) {
-    weights(k) = 0.2 + UniformUnit(rng);
-    Eigen::VectorXd mean(d);
-    for (int i = 0; i < d; ++i) mean(i) = 0.2 * UniformUnit(rng) - 0.1;
-    const double scale = 0.01 + 0.04 * UniformUnit(rng);
-    Eigen::MatrixXd factor(d, d);
-    for (int i = 0; i < d; ++i) {
-      for (int j = 0; j < d; ++j) factor(i, j) = scale * StandardNormal(rng);
-    }
-    Eigen::MatrixXd covariance = factor * factor.transpose();
-    covariance.diagonal().array() += 0.1 * scale * scale;
-    means.push_back(mean);
-    covariances.push_back(covariance);
-  }
-  weights /= weights.sum();
-  return Gmm(weights, means, covariances, kStateDim);
 }
 
 struct Timing {
@@ -202,7 +178,7 @@ int RunGmr(int argc, char** argv) {
   bool failed = false;
   for (const int k : options.components) {
     RandomEngine rng(DeriveSeed(kModelSeed, static_cast<std::uint64_t>(k)));
-    const Gmm gmm = RandomGmm(rng, k);
+    const Gmm gmm = testing::RandomSkillGmm(rng, k, kStateDim);
     Eigen::MatrixXd points(kStateDim, kPoints);
     for (int j = 0; j < kPoints; ++j) {
       for (int i = 0; i < kStateDim; ++i) points(i, j) = 0.3 * UniformUnit(rng) - 0.15;

@@ -10,6 +10,7 @@
 #include "boptgmm/domain/gmm.h"
 #include "boptgmm/domain/gmr.h"
 #include "boptgmm/domain/random.h"
+#include "random_gmm.h"
 #include "support/allocation_counter.h"
 
 namespace boptgmm {
@@ -18,31 +19,6 @@ namespace {
 using Catch::Matchers::WithinAbs;
 
 constexpr double kPi = 3.14159265358979323846;
-
-// A random full-covariance mixture over [s, ṡ]: state means in a 20 cm box,
-// component scales from 1 cm to 5 cm, random correlations between s and ṡ.
-Gmm RandomGmm(RandomEngine& rng, int num_components, int state_dim) {
-  const int d = 2 * state_dim;
-  Eigen::VectorXd weights(num_components);
-  std::vector<Eigen::VectorXd> means;
-  std::vector<Eigen::MatrixXd> covariances;
-  for (int k = 0; k < num_components; ++k) {
-    weights(k) = 0.2 + UniformUnit(rng);
-    Eigen::VectorXd mean(d);
-    for (int i = 0; i < d; ++i) mean(i) = 0.2 * UniformUnit(rng) - 0.1;
-    const double scale = 0.01 + 0.04 * UniformUnit(rng);
-    Eigen::MatrixXd factor(d, d);
-    for (int i = 0; i < d; ++i) {
-      for (int j = 0; j < d; ++j) factor(i, j) = scale * StandardNormal(rng);
-    }
-    Eigen::MatrixXd covariance = factor * factor.transpose();
-    covariance.diagonal().array() += 0.1 * scale * scale;
-    means.push_back(mean);
-    covariances.push_back(covariance);
-  }
-  weights /= weights.sum();
-  return Gmm(weights, means, covariances, state_dim);
-}
 
 Eigen::VectorXd RandomPoint(RandomEngine& rng, int d, double half_width) {
   Eigen::VectorXd s(d);
@@ -145,7 +121,7 @@ TEST_CASE("Condition reproduces the peer library's conditional components", "[do
 
 TEST_CASE("Condition handles any subset of dimensions and rejects misuse", "[domain][gmr]") {
   RandomEngine rng(11);
-  const Gmm gmm = RandomGmm(rng, 4, 3);
+  const Gmm gmm = testing::RandomSkillGmm(rng, 4, 3);
   SECTION("outputs are the remaining dimensions in increasing order") {
     // Condition on {4, 0} and compare with the textbook formulas on the
     // permuted joint (inputs first).
@@ -208,7 +184,7 @@ TEST_CASE("Condition handles any subset of dimensions and rejects misuse", "[dom
 
 TEST_CASE("The compiled regression terms match their definitions", "[domain][gmr]") {
   RandomEngine rng(3);
-  const Gmm gmm = RandomGmm(rng, 3, 3);
+  const Gmm gmm = testing::RandomSkillGmm(rng, 3, 3);
   const GmrPolicy policy(gmm);
   CHECK(policy.state_dim() == 3);
   CHECK(policy.num_components() == 3);
@@ -256,7 +232,7 @@ TEST_CASE("Evaluate allocates nothing on the heap", "[domain][gmr]") {
   }
   RandomEngine rng(5);
   for (const int d : {3, 2, 4}) {
-    const Gmm gmm = RandomGmm(rng, 5, d);
+    const Gmm gmm = testing::RandomSkillGmm(rng, 5, d);
     for (const GmrEvaluationPath path :
          {GmrEvaluationPath::kAutomatic, GmrEvaluationPath::kGeneral}) {
       const GmrPolicy policy(gmm, path);
@@ -295,7 +271,7 @@ TEST_CASE("The |S| = 3 fast path equals the general path", "[domain][gmr]") {
   double worst = 0.0;
   for (const int num_components : {1, 3, 5, 7}) {
     for (int model = 0; model < 5; ++model) {
-      const Gmm gmm = RandomGmm(rng, num_components, 3);
+      const Gmm gmm = testing::RandomSkillGmm(rng, num_components, 3);
       const GmrPolicy fast(gmm);
       const GmrPolicy general(gmm, GmrEvaluationPath::kGeneral);
       REQUIRE(fast.uses_fixed_size_path());
@@ -320,7 +296,7 @@ TEST_CASE("The |S| = 3 fast path equals the general path", "[domain][gmr]") {
 
 TEST_CASE("Far from every component GMR follows the nearest one", "[domain][gmr]") {
   RandomEngine rng(8);
-  const Gmm gmm = RandomGmm(rng, 5, 3);
+  const Gmm gmm = testing::RandomSkillGmm(rng, 5, 3);
   for (const GmrEvaluationPath path :
        {GmrEvaluationPath::kAutomatic, GmrEvaluationPath::kGeneral}) {
     const GmrPolicy policy(gmm, path);
@@ -357,7 +333,7 @@ TEST_CASE("Far from every component GMR follows the nearest one", "[domain][gmr]
 
 TEST_CASE("Invalid input gives kInvalidInput and zero output, never a throw", "[domain][gmr]") {
   RandomEngine rng(9);
-  const Gmm gmm = RandomGmm(rng, 3, 3);
+  const Gmm gmm = testing::RandomSkillGmm(rng, 3, 3);
   const GmrPolicy policy(gmm);
   GmrWorkspace workspace = policy.MakeWorkspace();
   Eigen::VectorXd velocity = Eigen::VectorXd::Ones(3);
@@ -392,7 +368,7 @@ TEST_CASE("Invalid input gives kInvalidInput and zero output, never a throw", "[
     CHECK_THROWS_AS(policy.Evaluate(Eigen::VectorXd::Zero(4)), InvalidArgument);
   }
   SECTION("a workspace of another shape or none") {
-    const GmrPolicy other(RandomGmm(rng, 4, 3));
+    const GmrPolicy other(testing::RandomSkillGmm(rng, 4, 3));
     GmrWorkspace other_workspace = other.MakeWorkspace();
     CHECK(policy.Evaluate(Eigen::VectorXd::Zero(3), other_workspace, velocity) ==
           GmrStatus::kInvalidInput);
@@ -410,7 +386,7 @@ TEST_CASE("The analytic Jacobian matches central finite differences", "[domain][
   RandomEngine rng(13);
   double worst = 0.0;
   for (const int d : {3, 2}) {
-    const Gmm gmm = RandomGmm(rng, 5, d);
+    const Gmm gmm = testing::RandomSkillGmm(rng, 5, d);
     const GmrPolicy policy(gmm);
     for (int query = 0; query < 20; ++query) {
       const Eigen::VectorXd s = RandomPoint(rng, d, 0.1);
@@ -434,7 +410,7 @@ TEST_CASE("The analytic Jacobian matches central finite differences", "[domain][
 TEST_CASE("GMR outputs agree with Condition on the state dimensions", "[domain][gmr]") {
   RandomEngine rng(17);
   for (const int d : {3, 2}) {
-    const Gmm gmm = RandomGmm(rng, 4, d);
+    const Gmm gmm = testing::RandomSkillGmm(rng, 4, d);
     const GmrPolicy policy(gmm);
     std::vector<int> inputs(d);
     for (int i = 0; i < d; ++i) inputs[i] = i;
@@ -453,7 +429,7 @@ TEST_CASE("GMR outputs agree with Condition on the state dimensions", "[domain][
 
 TEST_CASE("Weight-0 components are skipped", "[domain][gmr]") {
   RandomEngine rng(21);
-  const Gmm three = RandomGmm(rng, 3, 3);
+  const Gmm three = testing::RandomSkillGmm(rng, 3, 3);
   const Eigen::Vector3d zero_middle(three.weights()(0), 0.0,
                                     1.0 - three.weights()(0));
   const Gmm with_zero(zero_middle, three.means(), three.covariances(), 3);

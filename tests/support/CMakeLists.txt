@@ -6,3 +6,8 @@
 add_library(boptgmm_allocation_counter OBJECT allocation_counter.cc)
 target_include_directories(boptgmm_allocation_counter PUBLIC ${CMAKE_CURRENT_SOURCE_DIR})
 boptgmm_layer_options(boptgmm_allocation_counter)
+
+# Header-only model builders shared by tests and benchmarks.
+add_library(boptgmm_test_models INTERFACE)
+target_include_directories(boptgmm_test_models INTERFACE ${CMAKE_CURRENT_SOURCE_DIR})
+target_link_libraries(boptgmm_test_models INTERFACE boptgmm::domain)
