@@ -15,6 +15,7 @@
 
 #include <Eigen/Core>
 
+#include "bench_args.h"
 #include "bench_commands.h"
 #include "boptgmm/domain/demonstration.h"
 #include "boptgmm/domain/em.h"
@@ -97,14 +98,6 @@ void PrintHelp() {
                "winner; starts: distinct k-means starts among the restarts.\n";
 }
 
-bool ParseInt(const char* text, int minimum, int* out) {
-  char* end = nullptr;
-  const long value = std::strtol(text, &end, 10);
-  if (end == text || *end != '\0' || value < minimum || value > 1000000) return false;
-  *out = static_cast<int>(value);
-  return true;
-}
-
 // Returns 0 to run, or an exit code (help printed, or a usage error).
 int Parse(int argc, char** argv, Arguments* args) {
   for (int i = 1; i < argc; ++i) {
@@ -139,17 +132,17 @@ int Parse(int argc, char** argv, Arguments* args) {
       args->kernels = std::strcmp(value, "auto") == 0       ? EmKernels::kAuto
                       : std::strcmp(value, "baseline") == 0 ? EmKernels::kBaseline
                                                             : EmKernels::kAvx2;
-    } else if (flag == "--repeats" && ParseInt(value, 1, &number)) {
+    } else if (flag == "--repeats" && ParseInt(value, 1, 1000000, &number)) {
       args->repeats = number;
-    } else if (flag == "--components" && ParseInt(value, 1, &number)) {
+    } else if (flag == "--components" && ParseInt(value, 1, 1000000, &number)) {
       args->components = {number};
-    } else if (flag == "--n-init" && ParseInt(value, 1, &number)) {
+    } else if (flag == "--n-init" && ParseInt(value, 1, 1000000, &number)) {
       args->n_inits = {number};
-    } else if (flag == "--race-iterations" && ParseInt(value, 1, &number)) {
+    } else if (flag == "--race-iterations" && ParseInt(value, 1, 1000000, &number)) {
       args->race_iterations = number;
-    } else if (flag == "--race-survivors" && ParseInt(value, 1, &number)) {
+    } else if (flag == "--race-survivors" && ParseInt(value, 1, 1000000, &number)) {
       args->race_survivors = number;
-    } else if (flag == "--seeds" && ParseInt(value, 1, &number)) {
+    } else if (flag == "--seeds" && ParseInt(value, 1, 1000000, &number)) {
       args->seeds = number;
     } else {
       std::cerr << "bopt-gmm-bench em: bad option or value: " << flag << " " << value << "\n";

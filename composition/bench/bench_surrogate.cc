@@ -13,6 +13,7 @@
 
 #include <Eigen/Core>
 
+#include "bench_args.h"
 #include "bench_commands.h"
 #include "boptgmm/domain/errors.h"
 #include "boptgmm/domain/optimizer/acquisition.h"
@@ -48,14 +49,6 @@ void PrintHelp() {
                "and Sobol timings (fastest of 7). All times are processor time.\n";
 }
 
-bool ParseInt(const char* text, int minimum, int* out) {
-  char* end = nullptr;
-  const long value = std::strtol(text, &end, 10);
-  if (end == text || *end != '\0' || value < minimum || value > 100000000) return false;
-  *out = static_cast<int>(value);
-  return true;
-}
-
 // Returns 0 to run, or an exit code (help printed, or a usage error).
 int Parse(int argc, char** argv, Arguments* args) {
   for (int i = 1; i < argc; ++i) {
@@ -70,9 +63,9 @@ int Parse(int argc, char** argv, Arguments* args) {
     }
     const char* value = argv[++i];
     int number = 0;
-    if (flag == "--repeats" && ParseInt(value, 1, &number)) {
+    if (flag == "--repeats" && ParseInt(value, 1, 100000000, &number)) {
       args->repeats = number;
-    } else if (flag == "--points" && ParseInt(value, 1, &number)) {
+    } else if (flag == "--points" && ParseInt(value, 1, 100000000, &number)) {
       args->points = number;
     } else {
       std::cerr << "bopt-gmm-bench surrogate: bad option or value: " << flag << " " << value
