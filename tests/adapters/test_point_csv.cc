@@ -10,6 +10,7 @@
 
 #include "adapters/temp_dir.h"
 #include "application/fakes.h"
+#include "support/numeric_csv.h"
 #include "boptgmm/adapters/files/file_error.h"
 #include "boptgmm/adapters/files/point_csv.h"
 
@@ -19,38 +20,6 @@ namespace {
 using testing::MessageContains;
 using testing::TempDir;
 using testing::WriteText;
-
-// Parses a numeric CSV body (after the header) with from_chars, exactly.
-Eigen::MatrixXd ParseTable(const std::string& text, std::string* header) {
-  std::istringstream in(text);
-  std::getline(in, *header);
-  std::vector<std::vector<double>> rows;
-  std::string line;
-  while (std::getline(in, line)) {
-    std::vector<double> row;
-    std::size_t start = 0;
-    while (true) {
-      const std::size_t comma = line.find(',', start);
-      const std::string field = line.substr(start, comma - start);
-      double value = 0.0;
-      const auto [ptr, ec] = std::from_chars(field.data(), field.data() + field.size(), value);
-      REQUIRE(ec == std::errc());
-      REQUIRE(ptr == field.data() + field.size());
-      row.push_back(value);
-      if (comma == std::string::npos) break;
-      start = comma + 1;
-    }
-    rows.push_back(row);
-  }
-  Eigen::MatrixXd table(static_cast<Eigen::Index>(rows.size()),
-                        rows.empty() ? 0 : static_cast<Eigen::Index>(rows[0].size()));
-  for (std::size_t r = 0; r < rows.size(); ++r) {
-    for (std::size_t c = 0; c < rows[r].size(); ++c) {
-      table(static_cast<Eigen::Index>(r), static_cast<Eigen::Index>(c)) = rows[r][c];
-    }
-  }
-  return table;
-}
 
 bool SameBits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
   return a.rows() == b.rows() && a.cols() == b.cols() &&
@@ -121,7 +90,7 @@ TEST_CASE("velocity CSV writers print every double so it reads back bit-exactly"
 
   MakeVelocityCsvWriter({.path = dir / "v.csv"})->Write(v);
   const std::string file_text = testing::ReadText(dir / "v.csv");
-  CHECK(SameBits(ParseTable(file_text, &header), v));
+  CHECK(SameBits(testing::ParseNumericCsv(file_text, &header), v));
   CHECK(header == "vx,vy,vz");
 
   std::ostringstream out;

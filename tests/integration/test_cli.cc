@@ -13,6 +13,7 @@
 
 #include "adapters/temp_dir.h"
 #include "integration/run_cli.h"
+#include "support/numeric_csv.h"
 #include "boptgmm/adapters/files/demo_csv.h"
 #include "boptgmm/adapters/files/policy_json.h"
 #include "boptgmm/domain/gmr.h"
@@ -29,34 +30,6 @@ using testing::CountLines;
 using Outcome = testing::CliOutcome;
 
 Outcome Run(const TempDir& dir, const std::string& args) { return testing::RunCli(dir, args); }
-
-Eigen::MatrixXd ParseCsvBody(const std::string& text, std::string* header) {
-  std::istringstream in(text);
-  std::getline(in, *header);
-  std::vector<std::vector<double>> rows;
-  std::string line;
-  while (std::getline(in, line)) {
-    std::vector<double> row;
-    std::size_t start = 0;
-    while (true) {
-      const std::size_t comma = line.find(',', start);
-      const std::string field = line.substr(start, comma - start);
-      double value = 0.0;
-      const auto [ptr, ec] = std::from_chars(field.data(), field.data() + field.size(), value);
-      REQUIRE(ec == std::errc());
-      row.push_back(value);
-      if (comma == std::string::npos) break;
-      start = comma + 1;
-    }
-    rows.push_back(row);
-  }
-  Eigen::MatrixXd m(static_cast<Eigen::Index>(rows.size()), 3);
-  for (std::size_t r = 0; r < rows.size(); ++r) {
-    REQUIRE(rows[r].size() == 3);
-    for (int c = 0; c < 3; ++c) m(static_cast<Eigen::Index>(r), c) = rows[r][static_cast<std::size_t>(c)];
-  }
-  return m;
-}
 
 // Quickstart's demos, shared by the fit/predict/inspect cases.
 void MakeDemos(const TempDir& dir) {
@@ -126,13 +99,15 @@ TEST_CASE("fit then predict equals in-process GMR of the stored policy, bit for 
   CHECK(to_stdout.out == ReadText(dir / "v.csv"));
 
   std::string header;
-  const Eigen::MatrixXd velocities = ParseCsvBody(to_stdout.out, &header);
+  const Eigen::MatrixXd velocities = testing::ParseNumericCsv(to_stdout.out, &header);
   CHECK(header == "vx,vy,vz");
   REQUIRE(velocities.rows() == num_points);
+  REQUIRE(velocities.cols() == 3);
   const Eigen::MatrixXd inputs = [&] {
     std::string h;
-    return ParseCsvBody(points, &h);
+    return testing::ParseNumericCsv(points, &h);
   }();
+  REQUIRE(inputs.cols() == 3);
   const GmrPolicy policy(MakeJsonPolicyStore({.path = dir / "p.json"})->Load().gmm);
   GmrWorkspace workspace = policy.MakeWorkspace();
   Eigen::VectorXd expected(3);
