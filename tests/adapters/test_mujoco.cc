@@ -14,6 +14,7 @@
 #include "boptgmm/application/episodes.h"
 #include "boptgmm/domain/random.h"
 #include "boptgmm/infrastructure/thread_pool_executor.h"
+#include "application/fake_environment.h"
 
 namespace boptgmm {
 namespace {
@@ -23,16 +24,6 @@ std::unique_ptr<EnvironmentFactory> FactoryFor(const std::string& task) {
   config.task = DefaultTaskParameters(task);
   return MakeMujocoEnvironmentFactory(config);
 }
-
-class ConstantController final : public EpisodeController {
- public:
-  explicit ConstantController(Eigen::Vector3d v) : v_(v) {}
-
- private:
-  void DoBegin(std::uint64_t, const Observation&) override {}
-  Eigen::Vector3d DoCommand(const Observation&) noexcept override { return v_; }
-  Eigen::Vector3d v_;
-};
 
 // Visits object-frame waypoints in order at 0.08 m/s, then holds a velocity.
 class WaypointController final : public EpisodeController {
@@ -116,13 +107,13 @@ TEST_CASE("Standing still ends at the horizon; flying away leaves the workspace"
     INFO("task " << task);
     auto factory = FactoryFor(task);
     auto environment = factory->Create();
-    ConstantController still(Eigen::Vector3d::Zero());
+    testing::ConstantController still(Eigen::Vector3d::Zero());
     const EpisodeOutcome idle = RunEpisode(*environment, still, 5);
     CHECK(idle.reason == EpisodeStatus::kHorizon);
     CHECK(idle.steps == 600);
     CHECK(std::abs(idle.final_progress) < 1e-3);
 
-    ConstantController away(Eigen::Vector3d(0.0, 0.0, 1.0));  // clipped to 0.25 m/s
+    testing::ConstantController away(Eigen::Vector3d(0.0, 0.0, 1.0));  // clipped to 0.25 m/s
     const EpisodeOutcome fled = RunEpisode(*environment, away, 5);
     CHECK(fled.reason == EpisodeStatus::kLeftWorkspace);
     // At most 0.25 m/s, the box top is >= 0.15 m above the start: >= 18 steps.
@@ -260,7 +251,7 @@ TEST_CASE("A diverging simulation ends the episode as a simulation error", "[ada
   config.task = DefaultTaskParameters("hatch");
   config.model_path = WriteTemp("boptgmm_test_diverging_hatch.xml", text).string();
   auto environment = MakeMujocoEnvironmentFactory(config)->Create();
-  ConstantController mover(Eigen::Vector3d(0.1, 0.0, 0.0));
+  testing::ConstantController mover(Eigen::Vector3d(0.1, 0.0, 0.0));
   const EpisodeOutcome outcome = RunEpisode(*environment, mover, 1);
   CHECK(outcome.reason == EpisodeStatus::kSimulationError);
   CHECK(outcome.message.find("diverged") != std::string::npos);

@@ -15,83 +15,19 @@
 #include "boptgmm/domain/gmm.h"
 #include "boptgmm/domain/random.h"
 #include "boptgmm/infrastructure/thread_pool_executor.h"
+#include "fake_environment.h"
 
 namespace boptgmm {
 namespace {
 
-// A point mass that moves exactly by v·dt; progress is its x coordinate.
-// The start x is drawn from the seed, so outcomes depend on the seed.
-class FakeEnvironment final : public Environment {
- public:
-  explicit FakeEnvironment(int horizon) {
-    info_.name = "fake";
-    info_.horizon = horizon;
-    info_.control_period = std::chrono::duration<double>(0.1);
-    info_.success_threshold = 1.0;
-    info_.progress_unit = "m";
-  }
+// A point mass from x in [0, 0.5) on the x axis; success at x = 1; it
+// leaves the workspace beyond 10 m.
+testing::PointMassTask LineTask(int horizon) {
+  return {.horizon = horizon,
+          .start = [](RandomEngine& rng) { return Eigen::Vector3d(0.5 * UniformUnit(rng), 0.0, 0.0); },
+          .outside = [](const Eigen::Vector3d& p) { return p.norm() > 10.0; }};
+}
 
- private:
-  Observation DoReset(std::uint64_t seed) override {
-    RandomEngine rng(seed);
-    observation_ = Observation{};
-    observation_.p_object_ee = Eigen::Vector3d(0.5 * UniformUnit(rng), 0.0, 0.0);
-    observation_.object_joint = observation_.p_object_ee.x();
-    steps_ = 0;
-    status_ = EpisodeStatus::kRunning;
-    return observation_;
-  }
-  StepResult DoStep(const Eigen::Vector3d& v) noexcept override {
-    if (status_ != EpisodeStatus::kRunning) return {observation_, status_};
-    if (!v.allFinite()) {
-      status_ = EpisodeStatus::kSimulationError;
-      return {observation_, status_};
-    }
-    ++steps_;
-    observation_.p_object_ee += v * info_.control_period.count();
-    observation_.object_joint = observation_.p_object_ee.x();
-    observation_.time = steps_ * info_.control_period;
-    if (observation_.object_joint >= info_.success_threshold) {
-      status_ = EpisodeStatus::kSuccess;
-    } else if (observation_.p_object_ee.norm() > 10.0) {
-      status_ = EpisodeStatus::kLeftWorkspace;
-    } else if (steps_ >= info_.horizon) {
-      status_ = EpisodeStatus::kHorizon;
-    }
-    return {observation_, status_};
-  }
-  std::string DoFailureMessage() const override {
-    return status_ == EpisodeStatus::kSimulationError ? "fake: non-finite command" : "";
-  }
-  const EnvironmentInfo& DoInfo() const override { return info_; }
-
-  EnvironmentInfo info_;
-  Observation observation_;
-  int steps_ = 0;
-  EpisodeStatus status_ = EpisodeStatus::kHorizon;
-};
-
-class FakeFactory final : public EnvironmentFactory {
- public:
-  explicit FakeFactory(int horizon) : prototype_(horizon) {}
-
- private:
-  std::unique_ptr<Environment> DoCreate() const override {
-    return std::make_unique<FakeEnvironment>(prototype_.info().horizon);
-  }
-  const EnvironmentInfo& DoInfo() const override { return prototype_.info(); }
-  FakeEnvironment prototype_;
-};
-
-class ConstantController final : public EpisodeController {
- public:
-  explicit ConstantController(Eigen::Vector3d v) : v_(v) {}
-
- private:
-  void DoBegin(std::uint64_t, const Observation&) override {}
-  Eigen::Vector3d DoCommand(const Observation&) noexcept override { return v_; }
-  Eigen::Vector3d v_;
-};
 
 // ṡ = 0.5 (g − s) towards g = (2, 0, 0): reaches x = 1 from x ∈ [0, 0.5]
 // in a seed-dependent number of steps.
@@ -109,10 +45,10 @@ GmrPolicy AttractorPolicy() {
 }  // namespace
 
 TEST_CASE("RunEpisode ends with the environment's reason and step count", "[application][episodes]") {
-  FakeEnvironment environment(50);
+  testing::PointMassEnvironment environment(LineTask(50));
 
   SECTION("moving at 1 m/s from x0 reaches x = 1 after about (1 - x0) / 0.1 steps") {
-    ConstantController controller(Eigen::Vector3d(1.0, 0.0, 0.0));
+    testing::ConstantController controller(Eigen::Vector3d(1.0, 0.0, 0.0));
     const EpisodeOutcome outcome = RunEpisode(environment, controller, 3);
     RandomEngine rng(3);
     const double x0 = 0.5 * UniformUnit(rng);
@@ -126,20 +62,20 @@ TEST_CASE("RunEpisode ends with the environment's reason and step count", "[appl
     CHECK(outcome.seed == 3u);
   }
   SECTION("standing still runs out the horizon") {
-    ConstantController controller(Eigen::Vector3d::Zero());
+    testing::ConstantController controller(Eigen::Vector3d::Zero());
     const EpisodeOutcome outcome = RunEpisode(environment, controller, 3);
     CHECK(outcome.reason == EpisodeStatus::kHorizon);
     CHECK(outcome.steps == 50);
     CHECK_FALSE(outcome.success());
   }
   SECTION("flying away leaves the workspace") {
-    ConstantController controller(Eigen::Vector3d(0.0, 0.0, 60.0));
+    testing::ConstantController controller(Eigen::Vector3d(0.0, 0.0, 60.0));
     const EpisodeOutcome outcome = RunEpisode(environment, controller, 3);
     CHECK(outcome.reason == EpisodeStatus::kLeftWorkspace);
     CHECK(outcome.steps == 2);  // |z| = 6, then 12 > 10
   }
   SECTION("a NaN command is a simulation error with the environment's message") {
-    ConstantController controller(Eigen::Vector3d(std::numeric_limits<double>::quiet_NaN(), 0, 0));
+    testing::ConstantController controller(Eigen::Vector3d(std::numeric_limits<double>::quiet_NaN(), 0, 0));
     const EpisodeOutcome outcome = RunEpisode(environment, controller, 3);
     CHECK(outcome.reason == EpisodeStatus::kSimulationError);
     CHECK(outcome.message == "fake: non-finite command");
@@ -147,8 +83,8 @@ TEST_CASE("RunEpisode ends with the environment's reason and step count", "[appl
 }
 
 TEST_CASE("RunEpisode records every step when asked", "[application][episodes]") {
-  FakeEnvironment environment(50);
-  ConstantController controller(Eigen::Vector3d(0.0, 1.0, 0.0));
+  testing::PointMassEnvironment environment(LineTask(50));
+  testing::ConstantController controller(Eigen::Vector3d(0.0, 1.0, 0.0));
   const EpisodeOutcome outcome = RunEpisode(environment, controller, 9, {.record_trajectory = true});
   REQUIRE(outcome.steps == 50);
   REQUIRE(outcome.trajectory.size() == 51u);
@@ -159,7 +95,7 @@ TEST_CASE("RunEpisode records every step when asked", "[application][episodes]")
 }
 
 TEST_CASE("EvaluatePolicy gives the same outcomes for any worker count", "[application][episodes]") {
-  FakeFactory factory(100);
+  testing::PointMassFactory factory(LineTask(100));
   const GmrPolicy policy = AttractorPolicy();
   const std::vector<std::uint64_t> seeds = EpisodeSeeds(42, 37);
   SerialExecutor serial;
@@ -184,7 +120,7 @@ TEST_CASE("EvaluatePolicy gives the same outcomes for any worker count", "[appli
 }
 
 TEST_CASE("EvaluatePolicy rejects a policy that is not three-dimensional", "[application][episodes]") {
-  FakeFactory factory(10);
+  testing::PointMassFactory factory(LineTask(10));
   SerialExecutor serial;
   Eigen::VectorXd mean = Eigen::VectorXd::Zero(4);
   const GmrPolicy policy(Gmm(Eigen::VectorXd::Ones(1), {mean}, {Eigen::MatrixXd::Identity(4, 4)}, 2));

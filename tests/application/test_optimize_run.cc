@@ -15,6 +15,7 @@
 #include "boptgmm/application/optimize_run.h"
 #include "boptgmm/domain/random.h"
 #include "boptgmm/infrastructure/thread_pool_executor.h"
+#include "fake_environment.h"
 #include "fake_trial_store.h"
 #include "support/run_history_checks.h"
 
@@ -27,63 +28,17 @@ using testing::RequireSameOutcomes;
 // A point that moves by v·dt from a seed-drawn start; success when x >= 1
 // within the horizon. A policy whose attractor lies further out reaches it
 // sooner, so the means update can raise the success rate.
-class ReachEnvironment final : public Environment {
- public:
-  ReachEnvironment() {
-    info_.name = "reach";
-    info_.horizon = 45;
-    info_.control_period = std::chrono::duration<double>(0.1);
-    info_.success_threshold = 1.0;
-    info_.progress_unit = "m";
-  }
-
- private:
-  Observation DoReset(std::uint64_t seed) override {
-    RandomEngine rng(seed);
-    observation_ = Observation{};
-    observation_.p_object_ee = Eigen::Vector3d(0.5 * UniformUnit(rng), 0.2 * UniformUnit(rng) - 0.1,
-                                               0.2 * UniformUnit(rng) - 0.1);
-    observation_.object_joint = observation_.p_object_ee.x();
-    steps_ = 0;
-    status_ = EpisodeStatus::kRunning;
-    return observation_;
-  }
-  StepResult DoStep(const Eigen::Vector3d& v) noexcept override {
-    if (status_ != EpisodeStatus::kRunning) return {observation_, status_};
-    ++steps_;
-    observation_.p_object_ee += v * info_.control_period.count();
-    observation_.object_joint = observation_.p_object_ee.x();
-    observation_.time = steps_ * info_.control_period;
-    if (observation_.object_joint >= info_.success_threshold) {
-      status_ = EpisodeStatus::kSuccess;
-    } else if (observation_.p_object_ee.tail<2>().cwiseAbs().maxCoeff() > 0.3) {
-      status_ = EpisodeStatus::kLeftWorkspace;
-    } else if (steps_ >= info_.horizon) {
-      status_ = EpisodeStatus::kHorizon;
-    }
-    return {observation_, status_};
-  }
-  std::string DoFailureMessage() const override { return ""; }
-  const EnvironmentInfo& DoInfo() const override { return info_; }
-
-  EnvironmentInfo info_;
-  Observation observation_;
-  int steps_ = 0;
-  EpisodeStatus status_ = EpisodeStatus::kHorizon;
-};
-
-class ReachFactory final : public EnvironmentFactory {
- public:
-  mutable std::atomic<int> created{0};
-
- private:
-  std::unique_ptr<Environment> DoCreate() const override {
-    ++created;
-    return std::make_unique<ReachEnvironment>();
-  }
-  const EnvironmentInfo& DoInfo() const override { return prototype_.info(); }
-  ReachEnvironment prototype_;
-};
+testing::PointMassTask ReachTask() {
+  return {.horizon = 45,
+          .start =
+              [](RandomEngine& rng) {
+                return Eigen::Vector3d(0.5 * UniformUnit(rng), 0.2 * UniformUnit(rng) - 0.1,
+                                       0.2 * UniformUnit(rng) - 0.1);
+              },
+          .outside = [](const Eigen::Vector3d& p) {
+            return p.tail<2>().cwiseAbs().maxCoeff() > 0.3;
+          }};
+}
 
 // ṡ = −0.8 (s − g), g = (1.02, 0, 0), from two components along x.
 Gmm ReachPolicy() {
@@ -217,7 +172,7 @@ struct Harness {
   explicit Harness(TrialStore& store, int workers = 1, int stop_after = -1)
       : executor(workers), stop(stop_after),
         run(OptimizePorts{store, factory, executor, clock, stop, stop}) {}
-  ReachFactory factory;
+  testing::PointMassFactory factory{ReachTask()};
   ThreadPoolExecutor executor;
   SystemlessClock clock;
   StopAfterEpisodes stop;
@@ -562,7 +517,7 @@ namespace {
 // Re-runs a stored deep evaluation with the rebuilt policy: the same seeds
 // must give exactly the stored successes.
 int Reevaluate(const RunHistory& history, int number, const OptimizeRequest& request) {
-  ReachFactory factory;
+  testing::PointMassFactory factory{ReachTask()};
   SerialExecutor executor;
   const Gmm policy = PolicyOfEvaluation(history, number, request.demonstrations,
                                         factory.info().control_period);
