@@ -76,26 +76,31 @@ TrialTally Tally(const std::vector<EpisodeRecord>& records) {
   return tally;
 }
 
-// A successful rollout as a demonstration, built as recorded demonstrations
-// are (ToDemonstrations): every sample but the final one, with the velocity
-// the policy commanded there. The command is recomputed with the policy that
-// ran the episode, through the same controller, so it is bit-identical to
-// the one sent, and only positions need storing.
-Demonstration RolloutDemonstration(const Eigen::MatrixXd& positions, const Gmm& policy,
-                                   double period) {
-  GmrController controller{GmrPolicy(policy)};
-  const Eigen::Index n = positions.rows() - 1;
-  Demonstration demo;
-  demo.times = Eigen::VectorXd::LinSpaced(n, 0.0, period * static_cast<double>(n - 1));
-  demo.positions = positions.topRows(n);
-  Eigen::MatrixXd velocities(n, 3);
-  Observation observation;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    observation.p_object_ee = positions.row(i).transpose();
-    velocities.row(i) = controller.Command(observation).transpose();
+// Appends the successful rollouts among `episodes`, run by `policy`, as
+// demonstrations built as recorded demonstrations are (ToDemonstrations):
+// every sample but the final one, with the velocity the policy commanded
+// there. The command is recomputed through the same controller, so it is
+// bit-identical to the one sent, and only positions need storing.
+void AppendRollouts(const std::vector<const EpisodeRecord*>& episodes, const Gmm& policy,
+                    double period, std::vector<Demonstration>* rollouts) {
+  std::optional<GmrController> controller;  // compiled once, if any episode is kept
+  for (const EpisodeRecord* episode : episodes) {
+    if (!episode->success() || episode->positions.rows() < 3) continue;
+    if (!controller) controller.emplace(GmrPolicy(policy));
+    const Eigen::MatrixXd& positions = episode->positions;
+    const Eigen::Index n = positions.rows() - 1;
+    Demonstration demo;
+    demo.times = Eigen::VectorXd::LinSpaced(n, 0.0, period * static_cast<double>(n - 1));
+    demo.positions = positions.topRows(n);
+    Eigen::MatrixXd velocities(n, 3);
+    Observation observation;
+    for (Eigen::Index i = 0; i < n; ++i) {
+      observation.p_object_ee = positions.row(i).transpose();
+      velocities.row(i) = controller->Command(observation).transpose();
+    }
+    demo.velocities = std::move(velocities);
+    rollouts->push_back(std::move(demo));
   }
-  demo.velocities = std::move(velocities);
-  return demo;
 }
 
 // The online-GMM refit after batch `batch`: EM on the demonstrations plus
@@ -355,12 +360,10 @@ class Driver {
     ++trials_;
     last_trial_success_ = Rate(tally_out->successes, tally_out->counted);
     if (keep_positions) {
-      const double period = ports_.environments.info().control_period.count();
-      for (const EpisodeRecord& record : *records) {
-        if (record.success() && record.positions.rows() >= 3) {
-          rollouts_.push_back(RolloutDemonstration(record.positions, policy, period));
-        }
-      }
+      std::vector<const EpisodeRecord*> episodes;
+      for (const EpisodeRecord& record : *records) episodes.push_back(&record);
+      AppendRollouts(episodes, policy, ports_.environments.info().control_period.count(),
+                     &rollouts_);
     }
     return true;
   }
@@ -760,13 +763,13 @@ Gmm PolicyOfEvaluation(const RunHistory& history, int number,
   std::vector<Demonstration> rollouts;
   std::size_t next = 0;
   for (int batch = 0; batch <= evaluation->trial; ++batch) {
+    std::vector<const EpisodeRecord*> episodes;
     for (; next < history.episodes.size(); ++next) {
       const EpisodeRecord& episode = history.episodes[next];
       if (episode.set != EpisodeSet::kTraining || episode.owner > batch) break;
-      if (episode.success() && episode.positions.rows() >= 3) {
-        rollouts.push_back(RolloutDemonstration(episode.positions, model, period));
-      }
+      episodes.push_back(&episode);
     }
+    AppendRollouts(episodes, model, period, &rollouts);
     if (std::optional<Gmm> refit =
             RefitOnline(settings, run.base_policy->state_dim(), demonstrations, rollouts, batch)) {
       model = std::move(*refit);
