@@ -101,6 +101,7 @@ TEST_CASE("optimize stores a run that report-style reads back", "[integration][o
   CHECK(resumed.exit_code == 0);
   CHECK(resumed.out.find("already finished") != std::string::npos);
   CHECK(Load(dir, "short").episodes.size() == history.episodes.size());
+  CHECK(ReadFile(dir / "runs.db") == before);
 }
 
 // Episodes stored for run "short" in dir/runs.db (-1 without the run).
