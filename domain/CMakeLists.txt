@@ -2,6 +2,7 @@
 # (header-only Boost maths/random allowed). No I/O of any kind.
 add_library(boptgmm_domain
   src/random.cc
+  src/bits.cc
   src/gmm.cc
   src/demonstration.cc
   src/em.cc

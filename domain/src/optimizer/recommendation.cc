@@ -2,13 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <sstream>
 #include <utility>
 
 #include <boost/math/special_functions/beta.hpp>
 
+#include "boptgmm/domain/bits.h"
 #include "boptgmm/domain/errors.h"
 
 namespace boptgmm {
@@ -18,20 +18,10 @@ constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
 
 // FNV-1a over the bytes: identical points (bit for bit) pool their trials.
 std::size_t HashPoint(const Eigen::VectorXd& unit) {
-  std::uint64_t h = 1469598103934665603ULL;
-  const auto* bytes = reinterpret_cast<const unsigned char*>(unit.data());
-  const std::size_t n = static_cast<std::size_t>(unit.size()) * sizeof(double);
-  for (std::size_t i = 0; i < n; ++i) {
-    h ^= bytes[i];
-    h *= 1099511628211ULL;
-  }
-  return static_cast<std::size_t>(h);
+  return static_cast<std::size_t>(Fnv1a().Add(unit).value());
 }
 
-bool SamePoint(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
-  return a.size() == b.size() &&
-         std::memcmp(a.data(), b.data(), static_cast<std::size_t>(a.size()) * sizeof(double)) == 0;
-}
+bool SamePoint(const Eigen::VectorXd& a, const Eigen::VectorXd& b) { return BitEqual(a, b); }
 
 }  // namespace
 

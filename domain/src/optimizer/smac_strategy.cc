@@ -1,10 +1,10 @@
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <numeric>
 #include <utility>
 
+#include "boptgmm/domain/bits.h"
 #include "boptgmm/domain/errors.h"
 #include "boptgmm/domain/optimizer/sobol.h"
 #include "boptgmm/domain/optimizer/strategy.h"
@@ -12,24 +12,14 @@
 namespace boptgmm {
 namespace {
 
-bool SameBits(const Eigen::Ref<const Eigen::VectorXd>& a, const Eigen::VectorXd& b) {
-  if (a.size() != b.size()) return false;
-  for (Eigen::Index i = 0; i < a.size(); ++i) {
-    const double x = a[i];
-    const double y = b[i];
-    if (std::memcmp(&x, &y, sizeof(double)) != 0) return false;
-  }
-  return true;
-}
-
 // Whether `unit` was evaluated already or is waiting to be.
 bool AlreadyProposed(const ProposalContext& context, const Eigen::VectorXd& unit) {
   const Eigen::MatrixXd& points = context.history.unit_points();
   for (Eigen::Index r = 0; r < points.rows(); ++r) {
-    if (SameBits(points.row(r).transpose(), unit)) return true;
+    if (BitEqual(points.row(r).transpose(), unit)) return true;
   }
   for (const Eigen::VectorXd& p : context.pending) {
-    if (SameBits(p, unit)) return true;
+    if (BitEqual(p, unit)) return true;
   }
   return false;
 }
