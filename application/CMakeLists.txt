@@ -4,6 +4,13 @@ add_library(boptgmm_application
   src/run_ports.cc
   src/optimize_settings.cc
   src/optimize_run.cc
+  src/run_replay.cc
+  src/episode_batch.cc
+  src/run_driver.cc
+  src/run_method.cc
+  src/run_methods.cc
+  src/method_bopt.cc
+  src/method_online_gmm.cc
   src/fit_policy.cc
   src/episodes.cc
   src/inspect_policy.cc

@@ -76,11 +76,12 @@ void TrialStore::CreateRun(const RunDefinition& run) {
 }
 
 void TrialStore::CompleteTrial(const std::string& run, int number, int successes, double cost) {
-  if (successes < 0 || !std::isfinite(cost)) {
+  // NaN is the cost of a trial told as failed (TrialFate::kUnscored).
+  if (successes < 0 || std::isinf(cost)) {
     throw InvalidArgument("TrialStore::CompleteTrial: run '" + run + "' trial " +
                           std::to_string(number) + ": successes = " + std::to_string(successes) +
                           ", cost = " + std::to_string(cost) +
-                          " (need successes >= 0 and a finite cost)");
+                          " (need successes >= 0 and a finite or NaN cost)");
   }
   DoCompleteTrial(run, number, successes, cost);
 }

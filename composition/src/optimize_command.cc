@@ -462,20 +462,8 @@ std::string ResumeCommand(const Plan& plan) {
   return "bopt-gmm resume --db " + plan.db + " --run " + plan.run;
 }
 
-std::string Percent(const std::optional<EvaluationRecord>& evaluation) {
-  if (!evaluation || evaluation->episodes == 0) return "--";
-  const ProportionInterval interval = WilsonInterval(evaluation->successes, evaluation->episodes);
-  std::ostringstream out;
-  out << Format(100.0 * evaluation->successes / evaluation->episodes, 3) << " % ("
-      << evaluation->successes << "/" << evaluation->episodes << ", 95 % CI "
-      << Format(100.0 * interval.low, 3) << "-" << Format(100.0 * interval.high, 3) << " %)";
-  return out.str();
-}
-
-void PrintOutcome(const Plan& plan, const OptimizeOutcome& outcome) {
-  const char* ending = outcome.ending == RunEnding::kFinished          ? "finished"
-                       : outcome.ending == RunEnding::kAlreadyFinished ? "already finished"
-                                                                       : "interrupted";
+void PrintOutcome(const Plan& plan, const OptimizeSummary& outcome) {
+  const char* ending = ToString(outcome.ending);
   if (plan.json) {
     JsonOut out;
     out.BeginObject()
@@ -510,17 +498,7 @@ void PrintOutcome(const Plan& plan, const OptimizeOutcome& outcome) {
     std::cout << out.str() << "\n";
     return;
   }
-  std::cout << "run " << outcome.run << ": " << ending << " (" << outcome.message << ")\n"
-            << "  trials " << outcome.trials << ", training episodes " << outcome.training_episodes
-            << ", episodes run now " << outcome.episodes_run << "\n"
-            << "  base policy  " << Percent(outcome.base) << "\n"
-            << "  incumbent    " << Percent(outcome.incumbent ? outcome.incumbent : outcome.base)
-            << "\n"
-            << "  held-out episodes: bopt-gmm evaluate --seed " << HeldOutSeed(plan.settings.seed)
-            << " --episodes " << plan.settings.deep_eval_episodes << "\n"
-            << "  wall time " << Format(outcome.wall_seconds, 4) << " s (this call "
-            << Format(outcome.call_seconds, 4) << " s, optimiser "
-            << Format(outcome.optimizer_seconds, 3) << " s)\n";
+  std::cout << outcome.Report();
 }
 
 int Execute(Plan& plan, const std::optional<OptimizeRequest>& request_template) {
@@ -531,7 +509,7 @@ int Execute(Plan& plan, const std::optional<OptimizeRequest>& request_template) 
   });
   AddComponents(graph, w, plan);
   graph.StartAll();
-  std::optional<OptimizeOutcome> outcome;
+  std::optional<OptimizeSummary> outcome;
   try {
     if (plan.resume) {
       outcome = w.use_case->Resume(plan.run, w.base.demonstrations);

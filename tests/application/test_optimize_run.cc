@@ -5,7 +5,9 @@
 #include <chrono>
 #include <cmath>
 #include <cstring>
+#include <functional>
 #include <memory>
+#include <set>
 #include <string>
 #include <vector>
 
@@ -13,7 +15,11 @@
 
 #include "boptgmm/application/episodes.h"
 #include "boptgmm/application/optimize_run.h"
+#include "boptgmm/domain/bits.h"
+#include "boptgmm/domain/optimizer/optimizer.h"
+#include "boptgmm/domain/optimizer/search_space.h"
 #include "boptgmm/domain/random.h"
+#include "boptgmm/domain/update_space.h"
 #include "boptgmm/infrastructure/thread_pool_executor.h"
 #include "fake_environment.h"
 #include "fake_trial_store.h"
@@ -93,14 +99,18 @@ class StopAfterEpisodes final : public StopRequest, public ProgressSink {
 };
 
 // Forwards to a store and throws kIo on the `crash_at`-th mutating call, as
-// a process killed in the middle of a write would leave things.
+// a process killed in the middle of a write would leave things (0: never);
+// `tamper` edits every history it loads, as a store written by another
+// build (or damaged) would hold.
 class CrashingStore final : public TrialStore {
  public:
-  CrashingStore(TrialStore& inner, int crash_at) : inner_(inner), crash_at_(crash_at) {}
+  CrashingStore(TrialStore& inner, int crash_at,
+                std::function<void(RunHistory&)> tamper = nullptr)
+      : inner_(inner), crash_at_(crash_at), tamper_(std::move(tamper)) {}
 
  private:
   void Write() {
-    if (++writes_ == crash_at_) throw TrialStoreError(TrialStoreError::Kind::kIo, "crash");
+    if (++writes_ == crash_at_ && crash_at_ > 0) throw TrialStoreError(TrialStoreError::Kind::kIo, "crash");
   }
   void DoCreateRun(const RunDefinition& run) override { Write(), inner_.CreateRun(run); }
   std::optional<RunRecord> DoFindRun(const std::string& name) override {
@@ -114,7 +124,7 @@ class CrashingStore final : public TrialStore {
   void DoSetRunStatus(const std::string& name, RunStatus status, double wall,
                       const std::string& message) override {
     // Status writes after the crash point would be the dead process's: skip.
-    if (writes_ >= crash_at_) return;
+    if (crash_at_ > 0 && writes_ >= crash_at_) return;
     Write(), inner_.SetRunStatus(name, status, wall, message);
   }
   void DoAddTrial(const std::string& run, const TrialRecord& trial) override {
@@ -132,11 +142,16 @@ class CrashingStore final : public TrialStore {
   void DoAddEpisode(const std::string& run, const EpisodeRecord& episode) override {
     Write(), inner_.AddEpisode(run, episode);
   }
-  RunHistory DoLoadHistory(const std::string& run) override { return inner_.LoadHistory(run); }
+  RunHistory DoLoadHistory(const std::string& run) override {
+    RunHistory history = inner_.LoadHistory(run);
+    if (tamper_) tamper_(history);
+    return history;
+  }
   std::string DoDescribe() const override { return "crashing store"; }
 
   TrialStore& inner_;
   int crash_at_;
+  std::function<void(RunHistory&)> tamper_;
   int writes_ = 0;
 };
 
@@ -168,11 +183,51 @@ OptimizeRequest SmallRequest(OptimizationMethod method = OptimizationMethod::kBa
   return request;
 }
 
+// The reach task, except that episodes with one of `failing` seeds end in
+// a simulation error at their first step (a diverged simulation, a device
+// fault: not the policy's doing).
+class FailingSeedsEnvironment final : public Environment {
+ public:
+  FailingSeedsEnvironment(std::unique_ptr<Environment> inner, const std::set<std::uint64_t>& failing)
+      : inner_(std::move(inner)), failing_(failing) {}
+
+ private:
+  Observation DoReset(std::uint64_t seed) override {
+    failing_now_ = failing_.count(seed) > 0;
+    return inner_->Reset(seed);
+  }
+  StepResult DoStep(const Eigen::Vector3d& v) noexcept override {
+    if (failing_now_) return {Observation{}, EpisodeStatus::kSimulationError};
+    return inner_->Step(v);
+  }
+  std::string DoFailureMessage() const override {
+    return failing_now_ ? "injected fault" : inner_->FailureMessage();
+  }
+  const EnvironmentInfo& DoInfo() const override { return inner_->info(); }
+
+  std::unique_ptr<Environment> inner_;
+  const std::set<std::uint64_t>& failing_;
+  bool failing_now_ = false;
+};
+
+class ReachFactory final : public EnvironmentFactory {
+ public:
+  std::set<std::uint64_t> failing;
+
+ private:
+  std::unique_ptr<Environment> DoCreate() const override {
+    return std::make_unique<FailingSeedsEnvironment>(inner_.Create(), failing);
+  }
+  const EnvironmentInfo& DoInfo() const override { return inner_.info(); }
+
+  testing::PointMassFactory inner_{ReachTask()};
+};
+
 struct Harness {
   explicit Harness(TrialStore& store, int workers = 1, int stop_after = -1)
       : executor(workers), stop(stop_after),
         run(OptimizePorts{store, factory, executor, clock, stop, stop}) {}
-  testing::PointMassFactory factory{ReachTask()};
+  ReachFactory factory;
   ThreadPoolExecutor executor;
   SystemlessClock clock;
   StopAfterEpisodes stop;
@@ -182,7 +237,7 @@ struct Harness {
 RunHistory Uninterrupted(const OptimizeRequest& request, int workers = 1) {
   InMemoryTrialStore store;
   Harness harness(store, workers);
-  const OptimizeOutcome outcome = harness.run.Run(request);
+  const OptimizeSummary outcome = harness.run.Run(request);
   REQUIRE(outcome.ending == RunEnding::kFinished);
   return store.LoadHistory(request.run);
 }
@@ -192,7 +247,7 @@ TEST_CASE("a run stores the base evaluation, every trial and every episode",
   InMemoryTrialStore store;
   Harness harness(store);
   const OptimizeRequest request = SmallRequest();
-  const OptimizeOutcome outcome = harness.run.Run(request);
+  const OptimizeSummary outcome = harness.run.Run(request);
 
   CHECK(outcome.ending == RunEnding::kFinished);
   CHECK_FALSE(outcome.resumed);
@@ -245,7 +300,7 @@ TEST_CASE("the optimiser improves the reach policy's held-out success", "[applic
   request.settings.deep_eval_episodes = 40;
   InMemoryTrialStore store;
   Harness harness(store, 2);
-  const OptimizeOutcome outcome = harness.run.Run(request);
+  const OptimizeSummary outcome = harness.run.Run(request);
   REQUIRE(outcome.base);
   REQUIRE(outcome.incumbent);
   const double base = outcome.base->successes / 40.0;
@@ -272,7 +327,7 @@ TEST_CASE("a run interrupted after any episode resumes bit-identically",
     InMemoryTrialStore store;
     {
       Harness first(store, 2, stop_after);
-      const OptimizeOutcome outcome = first.run.Run(request);
+      const OptimizeSummary outcome = first.run.Run(request);
       CHECK(outcome.ending == RunEnding::kInterrupted);
       CHECK(store.FindRun("reach-1")->status == RunStatus::kInterrupted);
       // Two workers may each finish the episode they had started.
@@ -281,7 +336,7 @@ TEST_CASE("a run interrupted after any episode resumes bit-identically",
     }
     const int stored = store.episode_count("reach-1");
     Harness second(store, 1);
-    const OptimizeOutcome resumed = second.run.Resume("reach-1");
+    const OptimizeSummary resumed = second.run.Resume("reach-1");
     CHECK(resumed.ending == RunEnding::kFinished);
     CHECK(resumed.resumed);
     // Only the missing episodes ran.
@@ -305,7 +360,7 @@ TEST_CASE("a run that crashed at any write resumes bit-identically",
     Harness second(store);
     // The same command again continues the run (or starts it, if the crash
     // came before it was created).
-    const OptimizeOutcome outcome = second.run.Run(request);
+    const OptimizeSummary outcome = second.run.Run(request);
     CHECK(outcome.ending == RunEnding::kFinished);
     RequireSameOutcomes(reference, store.LoadHistory("reach-1"));
   }
@@ -320,7 +375,7 @@ TEST_CASE("a stored episode is never run again", "[application][optimize][resume
     first_run = first.run.Run(request).episodes_run;
   }
   Harness second(store);
-  const OptimizeOutcome outcome = second.run.Resume("reach-1");
+  const OptimizeSummary outcome = second.run.Resume("reach-1");
   const int total = static_cast<int>(store.LoadHistory("reach-1").episodes.size());
   CHECK(first_run == 25);
   CHECK(outcome.episodes_run == total - 25);
@@ -335,7 +390,7 @@ TEST_CASE("resuming a finished run does nothing", "[application][optimize][resum
   }
   const int writes = store.committed_writes();
   Harness second(store);
-  const OptimizeOutcome outcome = second.run.Resume("reach-1");
+  const OptimizeSummary outcome = second.run.Resume("reach-1");
   CHECK(outcome.ending == RunEnding::kAlreadyFinished);
   CHECK(outcome.episodes_run == 0);
   CHECK(outcome.trials == 12);
@@ -403,7 +458,7 @@ TEST_CASE("resuming an unknown run names the known ones", "[application][optimiz
 TEST_CASE("a stop requested before a new run starts stores nothing", "[application][optimize]") {
   InMemoryTrialStore store;
   Harness harness(store, 1, 0);  // the stop is requested from the start
-  const OptimizeOutcome outcome = harness.run.Run(SmallRequest());
+  const OptimizeSummary outcome = harness.run.Run(SmallRequest());
   CHECK(outcome.ending == RunEnding::kInterrupted);
   CHECK(outcome.episodes_run == 0);
   CHECK(store.ListRuns().empty());
@@ -428,7 +483,7 @@ TEST_CASE("a target stops the run once an incumbent reaches it", "[application][
   request.settings.target_success = 0.7;
   InMemoryTrialStore store;
   Harness harness(store);
-  const OptimizeOutcome outcome = harness.run.Run(request);
+  const OptimizeSummary outcome = harness.run.Run(request);
   CHECK(outcome.ending == RunEnding::kFinished);
   CHECK(outcome.message == "target reached");
   REQUIRE(outcome.incumbent);
@@ -545,6 +600,176 @@ TEST_CASE("a stored incumbent's policy is rebuilt exactly", "[application][optim
                                          std::chrono::duration<double>(0.1)),
                       Catch::Contains("no deep evaluation 99"));
   }
+}
+
+}  // namespace
+}  // namespace boptgmm
+
+namespace boptgmm {
+namespace {
+
+// Stops a run after `episodes` episodes, then resumes it through a store
+// that tampers with the loaded history; the resume must refuse with
+// `expected` in its message and run no episode.
+void RequireRefusedResume(const OptimizeRequest& request, int episodes,
+                          const std::function<void(RunHistory&)>& tamper,
+                          const std::string& expected) {
+  InMemoryTrialStore store;
+  {
+    Harness first(store, 1, episodes);
+    REQUIRE(first.run.Run(request).ending == RunEnding::kInterrupted);
+  }
+  const int stored = store.episode_count("reach-1");
+  CrashingStore tampered(store, 0, tamper);
+  Harness second(tampered);
+  try {
+    second.run.Resume("reach-1", request.demonstrations);
+    FAIL("the tampered history was accepted");
+  } catch (const RunMismatchError& error) {
+    CHECK_THAT(error.what(), Catch::Contains(expected) &&
+                                 Catch::Contains("cannot be continued bit-identically"));
+  }
+  CHECK(store.episode_count("reach-1") == stored);
+  CHECK(store.FindRun("reach-1")->status == RunStatus::kInterrupted);
+}
+
+TEST_CASE("a resume refuses a stored history this build would not produce",
+          "[application][optimize][resume]") {
+  const OptimizeRequest bopt = SmallRequest();
+  SECTION("a trial's update vector differs in one bit") {
+    RequireRefusedResume(bopt, 30, [](RunHistory& h) {
+      REQUIRE(h.trials.size() > 3);
+      h.trials[3].update[1] = std::nextafter(h.trials[3].update[1], 1.0);
+    }, "stored trial 3 has another update vector");
+  }
+  SECTION("an episode was run with another seed") {
+    RequireRefusedResume(bopt, 30, [](RunHistory& h) {
+      for (EpisodeRecord& episode : h.episodes) {
+        if (episode.set == EpisodeSet::kTraining && episode.owner == 2 && episode.index == 1) {
+          episode.seed ^= 1;
+        }
+      }
+    }, "training episode 2/1 has seed");
+  }
+  SECTION("a held-out episode was run with another seed") {
+    RequireRefusedResume(bopt, 30, [](RunHistory& h) {
+      for (EpisodeRecord& episode : h.episodes) {
+        if (episode.set == EpisodeSet::kEvaluation && episode.index == 4) episode.seed += 1;
+      }
+    }, "evaluation episode 0/4 has seed");
+  }
+  OptimizeRequest longer = SmallRequest();
+  longer.settings.training_episodes = 160;
+  SECTION("a deep evaluation is of another trial") {
+    RequireRefusedResume(longer, 150, [](RunHistory& h) {
+      REQUIRE(h.evaluations.size() > 1);
+      h.evaluations[1].trial += 1;
+    }, "stored evaluation 1 is of trial");
+  }
+  SECTION("a deep evaluation has another update") {
+    RequireRefusedResume(longer, 150, [](RunHistory& h) {
+      REQUIRE(h.evaluations.size() > 1);
+      h.evaluations[1].update[0] = -h.evaluations[1].update[0] + 1e-3;
+    }, "stored evaluation 1 is of trial");
+  }
+  SECTION("a valid trial is stored as invalid") {
+    RequireRefusedResume(bopt, 30, [](RunHistory& h) {
+      h.trials[2].status = TrialStatus::kInvalid;
+    }, "stored trial 2 is invalid, this build finds it valid");
+  }
+  SECTION("an online-GMM batch ran another model") {
+    const OptimizeRequest online = SmallRequest(OptimizationMethod::kOnlineGmm);
+    RequireRefusedResume(online, 30, [](RunHistory& h) {
+      REQUIRE(h.trials.size() > 1);
+      h.trials[1].message = "model 0";
+    }, "stored trial 1 ran model 0, this build runs model ");
+  }
+}
+
+TEST_CASE("a trial's stored cost is what the optimiser was told",
+          "[application][optimize]") {
+  // Trial 2's episodes all end in a simulation error (no cost: told as
+  // failed); half of trial 5's do (its cost counts the other half only).
+  const OptimizeRequest request = SmallRequest();
+  InMemoryTrialStore store;
+  Harness harness(store);
+  for (int i = 0; i < 4; ++i) harness.factory.failing.insert(TrainingEpisodeSeed(11, 2, i));
+  for (int i = 0; i < 2; ++i) harness.factory.failing.insert(TrainingEpisodeSeed(11, 5, i));
+  REQUIRE(harness.run.Run(request).ending == RunEnding::kFinished);
+  const RunHistory history = store.LoadHistory("reach-1");
+  REQUIRE(history.trials.size() == 12);
+  CHECK(history.trials[2].status == TrialStatus::kComplete);
+  CHECK(history.trials[2].successes == 0);
+  CHECK(std::isnan(history.trials[2].cost));
+  int successes5 = 0;
+  for (const EpisodeRecord& episode : history.episodes) {
+    if (episode.set == EpisodeSet::kTraining && episode.owner == 5 && episode.index >= 2) {
+      successes5 += episode.success() ? 1 : 0;
+    }
+  }
+  CHECK(history.trials[5].cost == 1.0 - successes5 / 2.0);
+
+  // Replaying exactly the stored costs (NaN as failed) into a fresh optimiser
+  // reproduces every next proposal: nothing was told that is not stored.
+  const UpdateSpace space(*request.base_policy, request.settings.update);
+  OptimizerOptions options;
+  options.budget = request.settings.max_trials();
+  options.strategy = request.settings.strategy;
+  options.recommendation.cost_scale = 1.0;
+  options.recommendation.episodes_per_trial = request.settings.episodes_per_trial;
+  options.recommendation.confidence = request.settings.recommendation_confidence;
+  options.recommendation.prior_strength = request.settings.recommendation_prior_strength;
+  Optimizer replay(SearchSpace::FromUpdateSpace(space), options,
+                   OptimizerSeed(request.settings.seed));
+  for (std::size_t n = 0; n < history.trials.size(); ++n) {
+    INFO("trial " << n);
+    const Proposal next = replay.Ask();
+    CHECK(BitEqual(next.x, history.trials[n].update));
+    const double cost = history.trials[n].cost;
+    if (std::isnan(cost)) replay.TellFailed(next.id);
+    else replay.Tell(next.id, cost);
+  }
+}
+
+TEST_CASE("a target the base policy already reaches ends the run at once",
+          "[application][optimize]") {
+  OptimizeRequest request = SmallRequest();
+  request.settings.target_success = 0.1;
+  InMemoryTrialStore store;
+  Harness harness(store);
+  const OptimizeSummary summary = harness.run.Run(request);
+  REQUIRE(summary.base);
+  REQUIRE(summary.base->successes >= 1);
+  CHECK(summary.ending == RunEnding::kFinished);
+  CHECK(summary.message == "target reached");
+  CHECK(summary.trials == 0);
+  CHECK(summary.training_episodes == 0);
+  CHECK(summary.episodes_run == 10);
+}
+
+TEST_CASE("the summary's report states the outcome with intervals", "[application][optimize]") {
+  OptimizeSummary summary;
+  summary.run = "drawer-bopt-s0";
+  summary.message = "training-episode budget spent";
+  summary.trials = 62;
+  summary.training_episodes = 496;
+  summary.episodes_run = 596;
+  summary.base = EvaluationRecord{.number = 0, .trial = -1, .update = {}, .training_episodes = 0,
+                                  .episodes = 50, .successes = 31,
+                                  .status = EvaluationStatus::kComplete};
+  summary.wall_seconds = 4.8712;
+  summary.call_seconds = 4.8712;
+  summary.optimizer_seconds = 0.1234;
+  const std::string report = summary.Report();
+  CHECK_THAT(report, Catch::StartsWith("run drawer-bopt-s0: finished (training-episode budget "
+                                       "spent)\n  trials 62, training episodes 496, episodes "
+                                       "run now 596\n"));
+  // 31/50 with its Wilson interval; no incumbent yet, so the base stands in.
+  CHECK_THAT(report, Catch::Contains("  base policy  62 % (31/50, 95 % CI 48.2-74.1 %)\n"
+                                     "  incumbent    62 % (31/50, 95 % CI 48.2-74.1 %)\n"));
+  CHECK_THAT(report, Catch::Contains("bopt-gmm evaluate --seed " +
+                                     std::to_string(HeldOutSeed(0)) + " --episodes 50\n"));
+  CHECK_THAT(report, Catch::EndsWith("  wall time 4.871 s (this call 4.871 s, optimiser 0.123 s)\n"));
 }
 
 }  // namespace

@@ -65,10 +65,15 @@ enum class RunEnding {
   kInterrupted,
 };
 
-/// What a call did and where the run stands.
-struct OptimizeOutcome {
+/// "finished", "already finished", "interrupted".
+const char* ToString(RunEnding ending);
+
+/// What a call did and where the run stands (as Ceres' Solver::Summary).
+struct OptimizeSummary {
   RunEnding ending = RunEnding::kFinished;
   std::string run;
+  /// The run's settings (stored ones on resume).
+  OptimizeSettings settings;
   /// True when the run existed before this call.
   bool resumed = false;
   /// Trials stored (pending and invalid ones included) and training
@@ -84,11 +89,19 @@ struct OptimizeOutcome {
   /// Wall time of the run over all calls, and of this call.
   double wall_seconds = 0.0;
   double call_seconds = 0.0;
-  /// Time this call spent in the optimiser (ask, tell, applying updates) or,
-  /// for kOnlineGmm, in refits.
+  /// Time this call spent in the method's own work: the optimiser (ask,
+  /// tell, applying updates) or, for kOnlineGmm, refits.
   double optimizer_seconds = 0.0;
   /// Why it ended, one line.
   std::string message;
+
+  /// The incumbent's evaluation, or the base's while there is none.
+  const std::optional<EvaluationRecord>& latest() const { return incumbent ? incumbent : base; }
+
+  /// A few lines for a person: the ending, counts, base and incumbent
+  /// success with 95 % Wilson intervals, how to rerun the held-out episodes,
+  /// and the times.
+  std::string Report() const;
 };
 
 /// The ports a run drives. All must outlive the OptimizeRun.
@@ -119,17 +132,17 @@ class OptimizeRun {
   ///         and other ExternalErrors from the task; the run is then marked
   ///         interrupted with the error's message (when the store still
   ///         works) and can be resumed.
-  OptimizeOutcome Run(const OptimizeRequest& request);
+  OptimizeSummary Run(const OptimizeRequest& request);
 
   /// Continues the stored run `run` with its stored settings and base
   /// policy. `demonstrations` are needed for kOnlineGmm runs and must be the
   /// ones the run started with (checked by fingerprint).
   /// @throws TrialStoreError kNotFound without such a run; otherwise as Run.
-  OptimizeOutcome Resume(const std::string& run,
+  OptimizeSummary Resume(const std::string& run,
                          const std::vector<Demonstration>& demonstrations = {});
 
  private:
-  OptimizeOutcome Continue(const RunRecord& record, const std::vector<Demonstration>& demos,
+  OptimizeSummary Continue(const RunRecord& record, const std::vector<Demonstration>& demos,
                            bool resumed);
 
   OptimizePorts ports_;
