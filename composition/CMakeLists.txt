@@ -29,7 +29,7 @@ target_include_directories(boptgmm_component_graph PUBLIC $<BUILD_INTERFACE:${CM
 target_link_libraries(boptgmm_component_graph PUBLIC boptgmm::domain PRIVATE Boost::headers)
 boptgmm_layer_options(boptgmm_component_graph)
 # The main job: optimize, resume and graph (SQLite store, MuJoCo tasks).
-target_sources(bopt-gmm PRIVATE src/optimize_command.cc)
+target_sources(bopt-gmm PRIVATE src/optimize_command.cc src/optimize_plan.cc)
 target_link_libraries(bopt-gmm PRIVATE boptgmm::adapter_sqlite boptgmm::component_graph)
 # The runs and report commands: read-only over the SQLite store, rendered by the report adapter.
 target_sources(bopt-gmm PRIVATE src/report_commands.cc)
