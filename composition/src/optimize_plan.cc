@@ -4,6 +4,7 @@
 
 #include "boptgmm/adapters/files/demo_csv.h"
 #include "boptgmm/adapters/files/policy_json.h"
+#include "boptgmm/adapters/mujoco/episode_csv.h"
 #include "boptgmm/application/episodes.h"
 #include "boptgmm/domain/random.h"
 
