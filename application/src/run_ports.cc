@@ -76,12 +76,13 @@ void TrialStore::CreateRun(const RunDefinition& run) {
 }
 
 void TrialStore::CompleteTrial(const std::string& run, int number, int successes, double cost) {
-  // NaN is the cost of a trial told as failed (TrialFate::kUnscored).
-  if (successes < 0 || std::isinf(cost)) {
+  // NaN is the cost of a trial told as failed because no episode counted
+  // (TrialFate::kUnscored), which has no successes.
+  if (successes < 0 || std::isinf(cost) || (std::isnan(cost) && successes != 0)) {
     throw InvalidArgument("TrialStore::CompleteTrial: run '" + run + "' trial " +
                           std::to_string(number) + ": successes = " + std::to_string(successes) +
                           ", cost = " + std::to_string(cost) +
-                          " (need successes >= 0 and a finite or NaN cost)");
+                          " (need successes >= 0 and a finite cost, or NaN with no successes)");
   }
   DoCompleteTrial(run, number, successes, cost);
 }

@@ -108,7 +108,9 @@ struct TrialRecord {
   int episodes = 0;
   /// Successful episodes (0 until complete).
   int successes = 0;
-  /// The cost told to the optimiser; NaN until complete.
+  /// The cost told to the optimiser, 1 − successes / counted episodes; NaN
+  /// until complete, and for a trial told as failed (an invalid update, or no
+  /// episode counted because all ended in a simulation error).
   double cost = 0.0;
   /// Why the update was invalid, else empty.
   std::string message;
@@ -281,9 +283,12 @@ class TrialStore {
   ///         without the run.
   void AddTrial(const std::string& run, const TrialRecord& trial) { DoAddTrial(run, trial); }
 
-  /// Marks a pending trial complete with its outcome.
-  /// @throws InvalidArgument when successes exceed episodes or the cost is
-  ///         not finite. @throws TrialStoreError kNotFound.
+  /// Marks a pending trial complete with its outcome: the cost told to the
+  /// optimiser, or NaN for a trial told as failed because none of its
+  /// episodes counted (then with 0 successes).
+  /// @throws InvalidArgument when successes are negative or exceed episodes,
+  ///         the cost is infinite, or NaN with successes.
+  /// @throws TrialStoreError kNotFound.
   void CompleteTrial(const std::string& run, int number, int successes, double cost);
 
   /// Stores a new deep evaluation (kPending).
