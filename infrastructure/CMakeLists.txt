@@ -1,8 +1,10 @@
-# Cross-cutting machinery: logging, thread pool, signal handling, progress.
+# Cross-cutting machinery: logging, thread pool, crash-safe file writes,
+# signal handling, progress.
 find_package(Threads REQUIRED)
 add_library(boptgmm_infrastructure
   src/log.cc
   src/thread_pool.cc
+  src/atomic_file.cc
 )
 add_library(boptgmm::infrastructure ALIAS boptgmm_infrastructure)
 target_include_directories(boptgmm_infrastructure PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)

@@ -9,5 +9,6 @@ add_library(boptgmm_adapter_files
 )
 add_library(boptgmm::adapter_files ALIAS boptgmm_adapter_files)
 target_include_directories(boptgmm_adapter_files PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(boptgmm_adapter_files PUBLIC boptgmm::application PRIVATE nlohmann_json::nlohmann_json)
+target_link_libraries(boptgmm_adapter_files PUBLIC boptgmm::application
+                      PRIVATE boptgmm::infrastructure nlohmann_json::nlohmann_json)
 boptgmm_layer_options(boptgmm_adapter_files)

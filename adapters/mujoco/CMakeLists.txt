@@ -10,7 +10,8 @@ add_library(boptgmm_adapter_mujoco
 )
 add_library(boptgmm::adapter_mujoco ALIAS boptgmm_adapter_mujoco)
 target_include_directories(boptgmm_adapter_mujoco PUBLIC $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(boptgmm_adapter_mujoco PUBLIC boptgmm::application PRIVATE mujoco::mujoco)
+target_link_libraries(boptgmm_adapter_mujoco PUBLIC boptgmm::application
+                      PRIVATE boptgmm::infrastructure mujoco::mujoco)
 target_compile_definitions(boptgmm_adapter_mujoco PRIVATE
   BOPTGMM_MUJOCO_MODEL_DIR="${CMAKE_CURRENT_SOURCE_DIR}/models")
 boptgmm_layer_options(boptgmm_adapter_mujoco)

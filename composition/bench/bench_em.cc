@@ -7,9 +7,9 @@
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
-#include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <sstream>
 #include <string>
 #include <vector>
 
@@ -21,6 +21,7 @@
 #include "boptgmm/domain/em.h"
 #include "boptgmm/domain/errors.h"
 #include "boptgmm/domain/random.h"
+#include "boptgmm/infrastructure/atomic_file.h"
 
 namespace boptgmm::bench {
 namespace {
@@ -152,15 +153,15 @@ int Parse(int argc, char** argv, Arguments* args) {
   return 0;
 }
 
-bool WriteCsv(const Eigen::MatrixXd& rows, const std::string& path) {
-  std::ofstream out(path);
-  if (!out) return false;
+// Replaces the file through the project's one atomic writer.
+void WriteCsv(const Eigen::MatrixXd& rows, const std::string& path) {
+  std::ostringstream out;
   out << std::setprecision(17);
   for (Eigen::Index r = 0; r < rows.rows(); ++r) {
     for (Eigen::Index c = 0; c < rows.cols(); ++c) out << (c ? "," : "") << rows(r, c);
     out << "\n";
   }
-  return static_cast<bool>(out);
+  WriteFileAtomically(path, out.str());
 }
 
 }  // namespace
@@ -171,8 +172,10 @@ int RunEm(int argc, char** argv) {
 
   const Eigen::MatrixXd rows = SyntheticRows();
   if (!args.data_file.empty()) {
-    if (!WriteCsv(rows, args.data_file)) {
-      std::cerr << "bopt-gmm-bench em: cannot write " << args.data_file << "\n";
+    try {
+      WriteCsv(rows, args.data_file);
+    } catch (const FileWriteError& e) {
+      std::cerr << "bopt-gmm-bench em: " << e.what() << "\n";
       return 1;
     }
     std::cout << "wrote " << rows.rows() << " x " << rows.cols() << " rows to "

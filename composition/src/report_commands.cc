@@ -1,18 +1,14 @@
 // bopt-gmm runs / report: what the stored optimisation runs achieved, read
 // from the SQLite trial store without ever writing to it.
 
-#include <cerrno>
-#include <cstring>
-#include <filesystem>
-#include <fstream>
 #include <iostream>
 #include <string>
 #include <vector>
 
-#include "boptgmm/adapters/files/file_error.h"
 #include "boptgmm/adapters/report/report_formats.h"
 #include "boptgmm/adapters/sqlite/sqlite_trial_store.h"
 #include "boptgmm/application/report_runs.h"
+#include "boptgmm/infrastructure/atomic_file.h"
 #include "cli.h"
 #include "commands.h"
 
@@ -86,33 +82,6 @@ std::unique_ptr<TrialStore> OpenForReading(const std::string& path) {
   return OpenSqliteTrialStore({.path = path, .access = SqliteTrialStoreOptions::Access::kReadOnly});
 }
 
-// Writes beside the target, then renames: a reader never sees half a plot.
-void WriteFileAtomically(const std::filesystem::path& path, const std::string& text) {
-  std::filesystem::path temporary = path;
-  temporary += ".tmp";
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    if (!out) {
-      throw FileAccessError(path, std::string("cannot create the file: ") + std::strerror(errno));
-    }
-    out << text;
-    out.close();
-    if (!out) {
-      const std::string reason = std::strerror(errno);
-      std::error_code ignored;
-      std::filesystem::remove(temporary, ignored);
-      throw FileAccessError(path, "cannot write the file: " + reason);
-    }
-  }
-  std::error_code ec;
-  std::filesystem::rename(temporary, path, ec);
-  if (ec) {
-    std::error_code ignored;
-    std::filesystem::remove(temporary, ignored);
-    throw FileAccessError(path, "cannot replace the file: " + ec.message());
-  }
-}
-
 }  // namespace
 
 int RunListRuns(int argc, char** argv) {
@@ -150,6 +119,10 @@ int RunReportRuns(int argc, char** argv) {
     if (in.values.count("run")) names = Get<std::vector<std::string>>(in, "run");
     Logger log(std::cerr, in.log_level);
 
+    // The plot must not land on the database it is drawn from (or any other).
+    if (in.values.count("plot")) {
+      CheckOutputTarget("--plot", Get<std::string>(in, "plot"), {{"--db", db}});
+    }
     const auto store = OpenForReading(db);
     const std::vector<boptgmm::RunReport> reports = ReportRuns(*store, names);
     if (in.values.count("plot")) {

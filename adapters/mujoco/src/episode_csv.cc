@@ -1,12 +1,10 @@
 #include "boptgmm/adapters/mujoco/episode_csv.h"
 
 #include <charconv>
-#include <cstdio>
-#include <fstream>
 #include <string>
-#include <system_error>
 
 #include "boptgmm/domain/errors.h"
+#include "boptgmm/infrastructure/atomic_file.h"
 
 namespace boptgmm {
 namespace {
@@ -24,25 +22,6 @@ void AppendVector(std::string& line, const Eigen::Vector3d& v) {
   }
 }
 
-// Writes to path.tmp and renames, so a reader never sees half a file.
-template <typename Fill>
-void WriteAtomically(const std::filesystem::path& path, Fill fill) {
-  const std::filesystem::path temporary = path.string() + ".tmp";
-  {
-    std::ofstream out(temporary, std::ios::binary | std::ios::trunc);
-    if (!out) throw ExternalError("cannot open '" + temporary.string() + "' for writing");
-    fill(out);
-    out.flush();
-    if (!out) throw ExternalError("writing '" + temporary.string() + "' failed");
-  }
-  std::error_code ec;
-  std::filesystem::rename(temporary, path, ec);
-  if (ec) {
-    throw ExternalError("cannot rename '" + temporary.string() + "' to '" + path.string() +
-                        "': " + ec.message());
-  }
-}
-
 }  // namespace
 
 void WriteDemonstrationCsv(const std::filesystem::path& path,
@@ -53,62 +32,61 @@ void WriteDemonstrationCsv(const std::filesystem::path& path,
                             " has no recorded trajectory");
     }
   }
-  WriteAtomically(path, [&](std::ofstream& out) {
-    out << "demo,t,x,y,z,vx,vy,vz,fx,fy,fz,tx,ty,tz,joint,aux\n";
-    std::string line;
-    for (std::size_t demo = 0; demo < episodes.size(); ++demo) {
-      const auto& steps = episodes[demo].trajectory;
-      for (std::size_t k = 0; k + 1 < steps.size(); ++k) {
-        const Observation& o = steps[k].observation;
-        line = std::to_string(demo);
-        line += ',';
-        Append(line, o.time.count());
-        AppendVector(line, o.p_object_ee);
-        AppendVector(line, steps[k].command);
-        AppendVector(line, o.f_world_wrist);
-        AppendVector(line, o.tau_world_wrist);
-        line += ',';
-        Append(line, o.object_joint);
-        line += ',';
-        Append(line, o.auxiliary_joint);
-        line += '\n';
-        out << line;
-      }
+  std::string text = "demo,t,x,y,z,vx,vy,vz,fx,fy,fz,tx,ty,tz,joint,aux\n";
+  std::string line;
+  for (std::size_t demo = 0; demo < episodes.size(); ++demo) {
+    const auto& steps = episodes[demo].trajectory;
+    for (std::size_t k = 0; k + 1 < steps.size(); ++k) {
+      const Observation& o = steps[k].observation;
+      line = std::to_string(demo);
+      line += ',';
+      Append(line, o.time.count());
+      AppendVector(line, o.p_object_ee);
+      AppendVector(line, steps[k].command);
+      AppendVector(line, o.f_world_wrist);
+      AppendVector(line, o.tau_world_wrist);
+      line += ',';
+      Append(line, o.object_joint);
+      line += ',';
+      Append(line, o.auxiliary_joint);
+      line += '\n';
+      text += line;
     }
-  });
+  }
+  WriteFileAtomically(path, text);
 }
 
 void WriteTrajectoryCsv(const std::filesystem::path& path,
                         const std::vector<EpisodeOutcome>& episodes) {
-  WriteAtomically(path, [&](std::ofstream& out) {
-    out << "episode,seed,step,t,x,y,z,world_x,world_y,world_z,fx,fy,fz,tx,ty,tz,"
-           "joint,joint_velocity,aux,vx,vy,vz,status\n";
-    std::string line;
-    for (std::size_t e = 0; e < episodes.size(); ++e) {
-      const auto& steps = episodes[e].trajectory;
-      for (std::size_t k = 0; k < steps.size(); ++k) {
-        const Observation& o = steps[k].observation;
-        line = std::to_string(e) + ',' + std::to_string(episodes[e].seed) + ',' +
-               std::to_string(k) + ',';
-        Append(line, o.time.count());
-        AppendVector(line, o.p_object_ee);
-        AppendVector(line, o.p_world_ee);
-        AppendVector(line, o.f_world_wrist);
-        AppendVector(line, o.tau_world_wrist);
-        line += ',';
-        Append(line, o.object_joint);
-        line += ',';
-        Append(line, o.object_joint_velocity);
-        line += ',';
-        Append(line, o.auxiliary_joint);
-        AppendVector(line, steps[k].command);
-        line += ',';
-        line += k + 1 == steps.size() ? ToString(episodes[e].reason) : "running";
-        line += '\n';
-        out << line;
-      }
+  std::string text =
+      "episode,seed,step,t,x,y,z,world_x,world_y,world_z,fx,fy,fz,tx,ty,tz,"
+      "joint,joint_velocity,aux,vx,vy,vz,status\n";
+  std::string line;
+  for (std::size_t e = 0; e < episodes.size(); ++e) {
+    const auto& steps = episodes[e].trajectory;
+    for (std::size_t k = 0; k < steps.size(); ++k) {
+      const Observation& o = steps[k].observation;
+      line = std::to_string(e) + ',' + std::to_string(episodes[e].seed) + ',' +
+             std::to_string(k) + ',';
+      Append(line, o.time.count());
+      AppendVector(line, o.p_object_ee);
+      AppendVector(line, o.p_world_ee);
+      AppendVector(line, o.f_world_wrist);
+      AppendVector(line, o.tau_world_wrist);
+      line += ',';
+      Append(line, o.object_joint);
+      line += ',';
+      Append(line, o.object_joint_velocity);
+      line += ',';
+      Append(line, o.auxiliary_joint);
+      AppendVector(line, steps[k].command);
+      line += ',';
+      line += k + 1 == steps.size() ? ToString(episodes[e].reason) : "running";
+      line += '\n';
+      text += line;
     }
-  });
+  }
+  WriteFileAtomically(path, text);
 }
 
 std::vector<Demonstration> ToDemonstrations(const std::vector<EpisodeOutcome>& episodes) {

@@ -24,11 +24,12 @@ struct DemoCsvReaderConfig {
 /// the line and column (number and name) of the first problem: a bad header,
 /// a missing or extra field, a value that is not a finite number, a demo id
 /// that is not an integer or reappears after other demos, non-increasing
-/// times, or a demo with fewer than 2 samples.
+/// times, a demo with fewer than 2 samples, or (with the byte offset) a
+/// control byte such as NUL anywhere in the file.
 std::unique_ptr<DemoSource> MakeDemoCsvReader(DemoCsvReaderConfig config);
 
 struct DemoCsvWriterConfig {
-  /// The file to (re)write; written atomically (temporary file, fsync, rename).
+  /// The file to (re)write, by WriteFileAtomically (infrastructure/atomic_file.h).
   std::filesystem::path path;
 };
 

@@ -17,11 +17,13 @@ struct JsonPolicyStoreConfig {
   std::filesystem::path path;
 };
 
-/// A PolicyStore keeping one document in a JSON file. Save() writes
-/// atomically (temporary file in the same directory, fsync, rename) so a crash
-/// never leaves a half-written policy; numbers are written so that they read
-/// back bit for bit. Load() throws FileAccessError when the file cannot be
-/// read and FileFormatError naming the line and column of a syntax error, or
+/// A PolicyStore keeping one document in a JSON file. Save() writes with
+/// WriteFileAtomically (infrastructure/atomic_file.h: temporary file in the
+/// same directory, fsync, rename) so a crash never leaves a half-written
+/// policy; numbers are written so that they read back bit for bit. Load()
+/// throws FileAccessError when the file cannot be read and FileFormatError
+/// naming the byte offset, line and column of a control byte (NUL, ...),
+/// the line and column of a syntax error, or
 /// the JSON path (e.g. `covariances[2][1][4]`) of a wrong format/version, a
 /// missing key, a wrong shape, a non-number or a non-finite number, or the
 /// reason the mixture is invalid (validated with

@@ -18,9 +18,11 @@ namespace boptgmm {
 /// (p_object_ee, m), the commanded velocity (m/s, object frame), the wrist
 /// wrench (N, N·m, world axes) and the object joints. The final observation
 /// of each episode (which has no command) is not written. Numbers are
-/// written in their shortest exact form; the file is replaced atomically.
+/// written in their shortest exact form; the file is replaced by
+/// WriteFileAtomically (infrastructure/atomic_file.h).
 /// @throws InvalidArgument when an outcome has no trajectory.
-/// @throws ExternalError when the file cannot be written.
+/// @throws FileWriteError (an ExternalError) when the file cannot be written;
+///         the previous file is then left as it was.
 void WriteDemonstrationCsv(const std::filesystem::path& path,
                            const std::vector<EpisodeOutcome>& episodes);
 
@@ -28,8 +30,8 @@ void WriteDemonstrationCsv(const std::filesystem::path& path,
 /// `episode,seed,step,t,x,y,z,world_x,world_y,world_z,fx,fy,fz,tx,ty,tz,`
 /// `joint,joint_velocity,aux,vx,vy,vz,status`, where v is the command issued
 /// after the observation and status is "running" except on each episode's
-/// last row, which carries its end reason.
-/// @throws ExternalError when the file cannot be written.
+/// last row, which carries its end reason. Replaced as WriteDemonstrationCsv.
+/// @throws FileWriteError (an ExternalError) when the file cannot be written.
 void WriteTrajectoryCsv(const std::filesystem::path& path,
                         const std::vector<EpisodeOutcome>& episodes);
 
