@@ -115,6 +115,7 @@ class DemoCsvReader final : public DemoSource {
   std::vector<Demonstration> DoLoad() override {
     const std::filesystem::path& path = config_.path;
     const std::string text = files_internal::ReadTextFile(path);
+    files_internal::RequireTextBytes(text, path);
     const std::vector<CsvRow> rows = files_internal::SplitCsv(text);
     if (rows.empty()) {
       throw FileFormatError(path, "line 1: the file is empty; expected the header demo,t,x,y,z");

@@ -1,8 +1,11 @@
 #include "boptgmm/adapters/files/point_csv.h"
 
+#include <algorithm>
+#include <cmath>
 #include <utility>
 
 #include "boptgmm/adapters/files/file_error.h"
+#include "boptgmm/domain/errors.h"
 #include "csv.h"
 #include "text_file.h"
 
@@ -34,10 +37,16 @@ std::string VelocityHeader(Eigen::Index state_dim) {
   return header + '\n';
 }
 
+// The velocity reader refuses non-finite numbers, so the writer never makes one.
 std::string FormatVelocities(const Eigen::MatrixXd& velocities) {
   std::string text = VelocityHeader(velocities.cols());
   for (Eigen::Index i = 0; i < velocities.rows(); ++i) {
     for (Eigen::Index c = 0; c < velocities.cols(); ++c) {
+      if (!std::isfinite(velocities(i, c))) {
+        throw InvalidArgument("velocity CSV: row " + std::to_string(i + 1) + ", column " +
+                              std::to_string(c + 1) + " is not finite; the format holds "
+                              "finite numbers only");
+      }
       if (c) text += ',';
       files_internal::AppendNumber(velocities(i, c), &text);
     }
@@ -54,6 +63,7 @@ class PointCsvReader final : public PointSource {
   Eigen::MatrixXd DoLoad(int state_dim) override {
     const std::filesystem::path& path = config_.path;
     const std::string text = files_internal::ReadTextFile(path);
+    files_internal::RequireTextBytes(text, path);
     const std::vector<CsvRow> rows = files_internal::SplitCsv(text);
     const std::string example = ExampleHeader(state_dim);
     if (rows.empty()) {
@@ -62,12 +72,14 @@ class PointCsvReader final : public PointSource {
     }
     const CsvRow& header = rows.front();
     const int columns = static_cast<int>(header.fields.size());
+    // Any non-empty names make a header (`x,1,z` too); only a line whose
+    // every field is a number is taken for data with the header missing.
+    if (std::all_of(header.fields.begin(), header.fields.end(), files_internal::LooksLikeNumber)) {
+      FailAt(path, header.line, 1, "",
+             "expected a header line naming the " + std::to_string(state_dim) +
+                 " columns (e.g. " + example + "), got a line of numbers");
+    }
     for (int c = 0; c < columns; ++c) {
-      if (files_internal::LooksLikeNumber(header.fields[c])) {
-        FailAt(path, header.line, c + 1, "",
-               "expected a header line naming the " + std::to_string(state_dim) +
-                   " columns (e.g. " + example + "), got a number");
-      }
       if (header.fields[c].empty()) FailAt(path, header.line, c + 1, "", "empty column name");
     }
     if (columns != state_dim) {

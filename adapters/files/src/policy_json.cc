@@ -376,18 +376,6 @@ class PolicyReader {
   const std::filesystem::path& path_;
 };
 
-// "line L, column C" of the 0-based byte index `offset` in `text`.
-std::string LineAndColumn(const std::string& text, std::size_t offset) {
-  offset = std::min(offset, text.size());
-  const std::size_t line = 1 + static_cast<std::size_t>(
-                                   std::count(text.begin(), text.begin() + offset, '\n'));
-  const std::size_t last_newline = text.rfind('\n', offset == 0 ? 0 : offset - 1);
-  const std::size_t column = (last_newline == std::string::npos || offset == 0)
-                                 ? offset + 1
-                                 : offset - last_newline;
-  return "line " + std::to_string(line) + ", column " + std::to_string(column);
-}
-
 // nlohmann's messages start "[json.exception.parse_error.101] parse error at
 // line 1, column 5: "; keep only the explanation after that.
 std::string Explanation(const std::string& what) {
@@ -398,12 +386,15 @@ std::string Explanation(const std::string& what) {
 }
 
 Json Parse(const std::string& text, const std::filesystem::path& path) {
+  // nlohmann's lexer takes a NUL byte for the end of the input and would
+  // ignore whatever follows it; refuse such bytes first.
+  files_internal::RequireTextBytes(text, path);
   try {
     return Json::parse(text);
   } catch (const Json::parse_error& e) {
     // e.byte is the 1-based index of the last character read.
     const std::size_t offset = e.byte == 0 ? 0 : e.byte - 1;
-    throw FileFormatError(path, LineAndColumn(text, offset) +
+    throw FileFormatError(path, files_internal::LineAndColumn(text, offset) +
                                     ": JSON syntax error: " + Explanation(e.what()));
   } catch (const Json::out_of_range& e) {
     // A number too large for a double (1e400) carries no offset; find the
@@ -415,7 +406,7 @@ Json Parse(const std::string& text, const std::filesystem::path& path) {
       const std::string token = what.substr(open + 1, close - open - 1);
       const std::size_t at = text.find(token);
       if (at != std::string::npos) {
-        throw FileFormatError(path, LineAndColumn(text, at) + ": number " + token +
+        throw FileFormatError(path, files_internal::LineAndColumn(text, at) + ": number " + token +
                                         " is out of range (not finite)");
       }
     }
