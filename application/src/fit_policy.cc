@@ -23,7 +23,14 @@ FitPolicyResult FitPolicy::Run(const FitPolicyOptions& options, Provenance prove
   const int state_dim = static_cast<int>(demonstrations.front().positions.cols());
 
   RandomEngine rng(options.seed);
-  EmResult fit = FitGmm(rows, state_dim, options.em, rng);
+  EmResult fit = [&] {
+    try {
+      return FitGmm(rows, state_dim, options.em, rng);
+    } catch (const NumericalError& e) {
+      // EM knows rows, not files: say which demonstrations were degenerate.
+      throw NumericalError(demos_.Describe() + ": " + e.what());
+    }
+  }();
 
   provenance.demo_file = demos_.Describe();
   provenance.seed = options.seed;

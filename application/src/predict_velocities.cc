@@ -33,6 +33,15 @@ PredictionSummary EvaluateAtPoints(const GmrPolicy& policy, const Eigen::MatrixX
     if (status == GmrStatus::kNearestComponentFallback) {
       ++summary.num_nearest_component_fallbacks;
     }
+    // So far out that A_k s + b_k overflows: no velocity file may hold that.
+    if (!velocity.allFinite()) {
+      const Eigen::IOFormat list(Eigen::FullPrecision, Eigen::DontAlignCols, ", ", ", ");
+      std::ostringstream out;
+      out << "data row " << i + 1 << ": the policy's velocity at [" << s.transpose().format(list)
+          << "] is not finite ([" << velocity.transpose().format(list)
+          << "]); the point is outside the policy's numerical range";
+      throw NumericalError(out.str());
+    }
     velocities->row(i) = velocity.transpose();
   }
   return summary;
@@ -43,7 +52,12 @@ PredictionSummary PredictVelocities::Run() {
   const GmrPolicy policy(document.gmm);
   const Eigen::MatrixXd points = points_.Load(policy.state_dim());
   Eigen::MatrixXd velocities;
-  const PredictionSummary summary = EvaluateAtPoints(policy, points, &velocities);
+  PredictionSummary summary;
+  try {
+    summary = EvaluateAtPoints(policy, points, &velocities);
+  } catch (const NumericalError& e) {
+    throw NumericalError(points_.Describe() + ": " + e.what());
+  }
   sink_.Write(velocities);
   return summary;
 }

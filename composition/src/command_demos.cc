@@ -2,10 +2,12 @@
 
 #include <iostream>
 #include <string>
+#include <vector>
 
 #include "boptgmm/adapters/mujoco/episode_csv.h"
 #include "boptgmm/adapters/mujoco/mujoco_tasks.h"
 #include "boptgmm/application/episodes.h"
+#include "boptgmm/infrastructure/atomic_file.h"
 #include "cli.h"
 #include "simulation_commands.h"
 
@@ -53,6 +55,11 @@ int RunDemos(int argc, char** argv) {
       throw UsageError(std::string("--task: ") + e.what());
     }
     if (in.values.count("model")) config.model_path = Get<std::string>(in, "model");
+    // Checked before the recording, not after it.
+    const std::string out = Get<std::string>(in, "out");
+    std::vector<ProtectedInput> inputs;
+    if (in.values.count("model")) inputs.push_back({"--model", Get<std::string>(in, "model")});
+    CheckOutputTarget("--out", out, inputs);
     const auto factory = MakeMujocoEnvironmentFactory(config);
     const auto environment = factory->Create();
     const auto demonstrator = MakeScriptedDemonstrator(config.task);
@@ -60,7 +67,6 @@ int RunDemos(int argc, char** argv) {
     int attempts = 0;
     const std::vector<EpisodeOutcome> recorded =
         RecordSuccessfulEpisodes(*environment, *demonstrator, count, seed, &attempts);
-    const std::string out = Get<std::string>(in, "out");
     WriteDemonstrationCsv(out, recorded);
     log.Info("wrote " + std::to_string(count) + " " + config.task.name + " demonstrations (" +
              std::to_string(attempts) + " attempts) to " + out);

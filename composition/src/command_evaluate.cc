@@ -3,11 +3,13 @@
 #include <iostream>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include "boptgmm/adapters/files/policy_json.h"
 #include "boptgmm/adapters/mujoco/episode_csv.h"
 #include "boptgmm/adapters/mujoco/mujoco_tasks.h"
 #include "boptgmm/application/episodes.h"
+#include "boptgmm/infrastructure/atomic_file.h"
 #include "cli.h"
 #include "optimize_commands.h"
 #include "boptgmm/infrastructure/thread_pool_executor.h"
@@ -70,6 +72,18 @@ int RunEvaluate(int argc, char** argv) {
     if (stored_run == (in.values.count("policy") > 0)) {
       throw UsageError("give either --policy FILE (with --task) or --run NAME");
     }
+    // The trajectories come after every episode: refuse a bad target first.
+    const bool record = in.values.count("trajectories") > 0;
+    if (record) {
+      std::vector<ProtectedInput> inputs;
+      if (stored_run) {
+        inputs.push_back({"--db", Get<std::string>(in, "db")});
+      } else {
+        inputs.push_back({"--policy", Get<std::string>(in, "policy")});
+      }
+      if (in.values.count("model")) inputs.push_back({"--model", Get<std::string>(in, "model")});
+      CheckOutputTarget("--trajectories", Get<std::string>(in, "trajectories"), inputs);
+    }
     std::optional<StoredPolicy> stored;
     std::string task_name;
     if (stored_run) {
@@ -100,7 +114,6 @@ int RunEvaluate(int argc, char** argv) {
     const auto factory = MakeMujocoEnvironmentFactory(config);
     ThreadPoolExecutor executor(threads);
 
-    const bool record = in.values.count("trajectories") > 0;
     const EvaluationSummary summary = EvaluatePolicy(
         policy, *factory, EpisodeSeeds(seed, episodes), executor, {.record_trajectory = record});
     if (record) WriteTrajectoryCsv(Get<std::string>(in, "trajectories"), summary.outcomes);

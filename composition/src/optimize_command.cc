@@ -22,6 +22,7 @@
 #include "boptgmm/application/optimize_run.h"
 #include "boptgmm/domain/em.h"
 #include "boptgmm/domain/random.h"
+#include "boptgmm/infrastructure/atomic_file.h"
 #include "boptgmm/infrastructure/clocks.h"
 #include "component_graph.h"
 #include "boptgmm/infrastructure/progress.h"
@@ -640,6 +641,8 @@ int RunExport(int argc, char** argv) {
     if (in.help_printed) return kExitSuccess;
     std::optional<int> evaluation;
     if (in.values.count("evaluation")) evaluation = Get<int>(in, "evaluation");
+    // Refused before the (slow) load: the policy must not replace the database.
+    CheckOutputTarget("--out", Get<std::string>(in, "out"), {{"--db", Get<std::string>(in, "db")}});
     const StoredPolicy stored = LoadStoredPolicy(Get<std::string>(in, "db"),
                                                  Get<std::string>(in, "run"), evaluation,
                                                  in.log_level);

@@ -2,10 +2,12 @@
 
 #include <iostream>
 #include <memory>
+#include <string>
 
 #include "boptgmm/adapters/files/point_csv.h"
 #include "boptgmm/adapters/files/policy_json.h"
 #include "boptgmm/application/predict_velocities.h"
+#include "boptgmm/infrastructure/atomic_file.h"
 #include "cli.h"
 #include "commands.h"
 
@@ -39,8 +41,14 @@ int RunPredict(int argc, char** argv) {
     if (in.help_printed) return kExitSuccess;
     Logger log(std::cerr, in.log_level);
 
-    const auto store = MakeJsonPolicyStore({.path = Get<std::string>(in, "policy")});
-    const auto points = MakePointCsvReader({.path = Get<std::string>(in, "input")});
+    const std::string policy = Get<std::string>(in, "policy");
+    const std::string input = Get<std::string>(in, "input");
+    if (in.values.count("output")) {
+      CheckOutputTarget("--output", Get<std::string>(in, "output"),
+                        {{"--policy", policy}, {"--input", input}});
+    }
+    const auto store = MakeJsonPolicyStore({.path = policy});
+    const auto points = MakePointCsvReader({.path = input});
     const std::unique_ptr<VelocitySink> sink =
         in.values.count("output")
             ? MakeVelocityCsvWriter({.path = Get<std::string>(in, "output")})

@@ -43,7 +43,8 @@ class FitPolicy {
   ///        demo_file and seed are filled in here from the source and options.
   /// @throws InvalidArgument for invalid options (before anything is loaded),
   ///         or when the demonstrations give fewer rows than components.
-  /// @throws NumericalError when EM fails on degenerate data.
+  /// @throws NumericalError "<demo source>: ..." when EM fails on degenerate
+  ///         data (the source as its Describe() names it, e.g. the CSV path).
   /// @throws ExternalError from the ports.
   FitPolicyResult Run(const FitPolicyOptions& options, Provenance provenance);
 

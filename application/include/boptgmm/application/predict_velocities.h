@@ -24,6 +24,8 @@ struct PredictionSummary {
 /// what a controller would compute, bit for bit).
 /// @throws InvalidArgument when shapes disagree or a point is not finite
 ///         (naming the row).
+/// @throws NumericalError "data row R: ..." (R = 1 + the row index) when a
+///         point is so far out that the velocity overflows double range.
 PredictionSummary EvaluateAtPoints(const GmrPolicy& policy, const Eigen::MatrixXd& points,
                                    Eigen::MatrixXd* velocities);
 
@@ -37,6 +39,8 @@ class PredictVelocities {
 
   /// @throws ExternalError from the ports.
   /// @throws InvalidArgument when the policy cannot be compiled for GMR.
+  /// @throws NumericalError "<points>: data row R: ..." when the velocity at
+  ///         a point is not finite; nothing is written then.
   PredictionSummary Run();
 
  private:
