@@ -102,6 +102,22 @@ TEST_CASE("demo CSV reader: extra columns, spaces, CRLF, blank lines and '+'",
   CHECK(demos[1].positions(1, 2) == 100.0);
 }
 
+TEST_CASE("demo CSV reader refuses a control byte even in an ignored column",
+          "[adapters][files][demo_csv]") {
+  TempDir dir;
+  // Before the byte check the extra column was only counted, never read, so
+  // a file damaged there (NULs from a crash, a binary tail) loaded as if sound.
+  const std::string text = std::string("demo,t,x,y,z,note\n0,0,1,2,3,ok\n0,1,1,2,4,\0\0\0\n", 45);
+  WriteText(dir / "d.csv", text);
+  CHECK_THROWS_MATCHES(MakeDemoCsvReader({.path = dir / "d.csv"})->Load(), FileFormatError,
+                       Catch::Matchers::Message((dir / "d.csv").string() +
+                                                ": byte offset 41 (line 3, column 11): control "
+                                                "byte 0x00 (NUL) cannot appear in a text file; "
+                                                "the file is damaged"));
+  WriteText(dir / "d.csv", "demo,t,x,y,z,note\n0,0,1,2,3,ok\n0,1,1,2,4,\x7f\tfine\n");
+  CHECK(MakeDemoCsvReader({.path = dir / "d.csv"})->Load().size() == 1);
+}
+
 struct Malformed {
   const char* what;
   const char* text;

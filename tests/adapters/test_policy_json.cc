@@ -4,9 +4,11 @@
 #include <signal.h>
 #include <sys/resource.h>
 
+#include <algorithm>
 #include <cmath>
 #include <functional>
 #include <limits>
+#include <string>
 
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
@@ -204,6 +206,39 @@ TEST_CASE("policy JSON syntax errors give line and column", "[adapters][files][p
                        FileAccessError, MessageContains("No such file or directory"));
 }
 
+TEST_CASE("policy JSON refuses a control byte anywhere, NUL included, with its byte offset",
+          "[adapters][files][policy_json]") {
+  TempDir dir;
+  const std::filesystem::path path = dir / "policy.json";
+  const auto store = MakeJsonPolicyStore({.path = path});
+  store->Save(MakeDocument(MakeLinearGmm(1, {-1.0})));
+  const std::string valid = testing::ReadText(path);
+  const std::string offset = std::to_string(valid.size());
+  const std::string last_line = std::to_string(std::count(valid.begin(), valid.end(), '\n') + 1);
+  // A NUL after a complete document: nlohmann's lexer stops there, so before
+  // the byte check the garbage behind it was ignored and the file loaded.
+  WriteText(path, valid + std::string(1, '\0') + "garbage");
+  CHECK_THROWS_MATCHES(store->Load(), FileFormatError,
+                       Catch::Matchers::Message(path.string() + ": byte offset " + offset +
+                                                " (line " + last_line +
+                                                ", column 1): control byte 0x00 (NUL) cannot "
+                                                "appear in a text file; the file is damaged"));
+  // A NUL in the middle, and another control byte inside a string.
+  std::string damaged = valid;
+  const std::size_t at = damaged.find("\"weights\"");
+  REQUIRE(at != std::string::npos);
+  damaged[at + 2] = '\0';
+  WriteText(path, damaged);
+  CHECK_THROWS_MATCHES(store->Load(), FileFormatError,
+                       MessageContains(": byte offset " + std::to_string(at + 2) + " (line "));
+  damaged[at + 2] = '\x07';
+  WriteText(path, damaged);
+  CHECK_THROWS_MATCHES(store->Load(), FileFormatError, MessageContains("control byte 0x07 cannot"));
+  // Tabs, CR and LF are text; the intact file still loads.
+  WriteText(path, "\t\r\n" + valid);
+  CHECK(SameDocument(store->Load(), MakeDocument(MakeLinearGmm(1, {-1.0}))));
+}
+
 TEST_CASE("policy JSON save is atomic: a failed write leaves the old file intact",
           "[adapters][files][policy_json][atomic]") {
   TempDir dir;
@@ -234,12 +269,13 @@ TEST_CASE("policy JSON save is atomic: a failed write leaves the old file intact
     CHECK(threw);
     CHECK(message == path.string() + ": cannot write: File too large");
   }
-  SECTION("the rename fails (a directory is in the way)") {
+  SECTION("a directory is in the way (refused before any temporary is made)") {
     const std::filesystem::path blocked = dir / "blocked.json";
     std::filesystem::create_directory(blocked);
     WriteText(blocked / "keep", "k");
     CHECK_THROWS_MATCHES(MakeJsonPolicyStore({.path = blocked})->Save(bigger), FileAccessError,
-                         MessageContains("renaming the temporary file failed"));
+                         Catch::Matchers::Message(blocked.string() +
+                                                  ": cannot write: Is a directory"));
     CHECK(testing::ReadText(blocked / "keep") == "k");
   }
   SECTION("the document cannot be represented") {

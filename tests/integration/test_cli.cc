@@ -7,10 +7,12 @@
 #include <cstring>
 #include <sstream>
 #include <string>
+#include <vector>
 
 #include <catch2/catch.hpp>
 #include <nlohmann/json.hpp>
 
+#include "adapters/scratch_mount.h"
 #include "adapters/temp_dir.h"
 #include "integration/run_cli.h"
 #include "support/numeric_csv.h"
@@ -269,6 +271,121 @@ TEST_CASE("a config file supplies options and flags override it", "[integration]
   CHECK(MakeDemoCsvReader({.path = dir / "q" / "demos.csv"})->Load().size() == 4);
   CHECK(quick.out.find("rollout 0:") != std::string::npos);
   CHECK(quick.out.find("rollout 1:") == std::string::npos);
+}
+
+// Names in `dir` that look like a writer's temporary file.
+std::vector<std::string> Temporaries(const std::filesystem::path& dir) {
+  std::vector<std::string> found;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (name.find(".tmp") != std::string::npos) found.push_back(entry.path().string());
+  }
+  return found;
+}
+
+TEST_CASE("predict refuses a point whose velocity overflows, naming the input row",
+          "[integration][cli]") {
+  TempDir dir;
+  // The default quickstart policy: its A_k s + b_k overflows at z = -1.79e308
+  // (every Mahalanobis distance overflows first, so GMR follows the nearest
+  // component and reports kNearestComponentFallback, not an error).
+  REQUIRE(Run(dir, "quickstart --out qs --rollouts 1").exit_code == 0);
+  WriteText(dir / "far.csv", "x,y,z\n0.1,0.2,0.3\n\n0,0,-1.79e308\n");
+  WriteText(dir / "v.csv", "old\n");
+  const Outcome far = Run(dir, "predict --policy qs/policy.json --input far.csv --output v.csv");
+  CheckFails(far, 1, "predict",
+             "far.csv: data row 2: the policy's velocity at [0, 0, -1.79e+308] is not finite "
+             "([-inf, ");
+  CHECK(far.err.find("the point is outside the policy's numerical range") != std::string::npos);
+  // Nothing written: the old output stands, on stdout nothing appears.
+  CHECK(ReadText(dir / "v.csv") == "old\n");
+  const Outcome to_stdout = Run(dir, "predict --policy qs/policy.json --input far.csv");
+  CheckFails(to_stdout, 1, "predict", "far.csv: data row 2: ");
+  CHECK(to_stdout.out.empty());
+  CHECK(Temporaries(dir.path()).empty());
+}
+
+TEST_CASE("predict and fit refuse an output that would destroy an input or a database",
+          "[integration][cli]") {
+  TempDir dir;
+  MakeDemos(dir);
+  REQUIRE(Run(dir, "fit --demos qs/demos.csv --components 2 --out p.json").exit_code == 0);
+  WriteText(dir / "points.csv", "x,y,z\n0.1,0.2,0.3\n");
+  const std::string policy = ReadText(dir / "p.json");
+  const std::string points = ReadText(dir / "points.csv");
+  std::filesystem::create_symlink("p.json", dir / "link.json");
+  const std::string database = std::string("SQLite format 3\0", 16) + "rest of a database";
+  WriteText(dir / "runs.db", database);
+
+  CheckFails(Run(dir, "predict --policy p.json --input points.csv --output ./p.json"), 1,
+             "predict", "./p.json: cannot be the --output output: it is the file read by --policy "
+                        "(p.json); choose another file");
+  CheckFails(Run(dir, "predict --policy link.json --input points.csv --output p.json"), 1,
+             "predict", "it is the file read by --policy (link.json)");
+  CheckFails(Run(dir, "predict --policy p.json --input points.csv --output points.csv"), 1,
+             "predict", "it is the file read by --input (points.csv)");
+  CheckFails(Run(dir, "predict --policy p.json --input points.csv --output runs.db"), 1,
+             "predict", "runs.db: cannot be the --output output: it is an SQLite database");
+  CheckFails(Run(dir, "predict --policy p.json --input points.csv --output qs"), 1, "predict",
+             "qs: cannot be the --output output: it is a directory");
+  // fit has no early check of its own: the writer itself refuses a database.
+  CheckFails(Run(dir, "fit --demos qs/demos.csv --components 2 --out runs.db"), 1, "fit",
+             "runs.db: cannot write: it is an SQLite database");
+  CHECK(ReadText(dir / "p.json") == policy);
+  CHECK(ReadText(dir / "points.csv") == points);
+  CHECK(ReadText(dir / "runs.db") == database);
+  CHECK(std::filesystem::is_symlink(dir / "link.json"));
+  CHECK(Temporaries(dir.path()).empty());
+}
+
+TEST_CASE("a numerical fit failure names the demonstrations file", "[integration][cli]") {
+  TempDir dir;
+  // Every sample the same: each covariance is exactly zero without regularisation.
+  WriteText(dir / "still.csv", "demo,t,x,y,z\n0,0,1,1,1\n0,1,1,1,1\n0,2,1,1,1\n0,3,1,1,1\n");
+  const Outcome fit = Run(dir, "fit --demos still.csv --components 1 --reg-covar 0 --out p.json");
+  CheckFails(fit, 1, "fit", "bopt-gmm fit: error: still.csv: ");
+  CHECK_FALSE(std::filesystem::exists(dir / "p.json"));
+}
+
+// demos --out and evaluate --trajectories are written by the MuJoCo adapter
+// through the same helper as every other file; these cases check that path.
+TEST_CASE("demos --out and evaluate --trajectories fail cleanly and leave no temporary",
+          "[integration][cli]") {
+  TempDir dir;
+  std::filesystem::create_directory(dir / "taken");
+  CheckFails(Run(dir, "demos --task drawer --count 1 --seed 1 --out taken"), 1, "demos",
+             "taken: cannot be the --out output: it is a directory");
+  const std::string database = std::string("SQLite format 3\0", 16) + "pages";
+  WriteText(dir / "runs.db", database);
+  CheckFails(Run(dir, "demos --task drawer --count 1 --seed 1 --out runs.db"), 1, "demos",
+             "runs.db: cannot be the --out output: it is an SQLite database");
+  CHECK(ReadText(dir / "runs.db") == database);
+
+  MakeDemos(dir);
+  REQUIRE(Run(dir, "fit --demos qs/demos.csv --components 2 --out p.json").exit_code == 0);
+  CheckFails(Run(dir, "evaluate --policy p.json --task hatch --episodes 1 --trajectories taken"), 1,
+             "evaluate", "taken: cannot be the --trajectories output: it is a directory");
+  CheckFails(Run(dir, "evaluate --policy p.json --task hatch --episodes 1 --trajectories p.json"),
+             1, "evaluate", "it is the file read by --policy (p.json)");
+  CHECK(Temporaries(dir.path()).empty());
+
+  SECTION("on a full disk the message gives the reason and the old file stays") {
+    testing::ScratchMount small(dir / "small", 1 << 14);
+    if (!small.mounted()) {
+      WARN("skipped: " << small.why());
+      return;
+    }
+    WriteText(dir / "small" / "d.csv", "old\n");
+    WriteText(dir / "small" / "t.csv", "old\n");
+    CheckFails(Run(dir, "demos --task drawer --count 2 --seed 1 --out small/d.csv"), 1, "demos",
+               "small/d.csv: cannot write: No space left on device");
+    CheckFails(Run(dir, "evaluate --policy p.json --task hatch --episodes 1 "
+                        "--trajectories small/t.csv"),
+               1, "evaluate", "small/t.csv: cannot write: No space left on device");
+    CHECK(ReadText(dir / "small" / "d.csv") == "old\n");
+    CHECK(ReadText(dir / "small" / "t.csv") == "old\n");
+    CHECK(Temporaries(dir / "small").empty());
+  }
 }
 
 }  // namespace

@@ -235,4 +235,49 @@ TEST_CASE("runs and report refuse a missing database without creating it",
   CHECK(dir.Entries().empty());
 }
 
+TEST_CASE("report --plot and export --out refuse to overwrite the database",
+          "[integration][report]") {
+  TempDir dir;
+  WriteDatabase(dir / "runs.db");
+  const std::string before = ReadText(dir / "runs.db");
+  std::filesystem::create_symlink("runs.db", dir / "alias.db");
+  std::filesystem::create_directory(dir / "plots");
+  WriteDatabase(dir / "other.db");
+  const std::string other = ReadText(dir / "other.db");
+  const std::vector<std::string> entries = dir.Entries();
+
+  // The same file by any name: itself, another spelling, a symlink.
+  for (const char* target : {"runs.db", "./runs.db", "plots/../runs.db", "alias.db"}) {
+    INFO(target);
+    const std::string t = target;
+    CheckFails(Run(dir, "report --db runs.db --plot " + t), 1, "report",
+               t + ": cannot be the --plot output: it is the file read by --db (runs.db); "
+                   "choose another file");
+    CheckFails(Run(dir, "export --db runs.db --run drawer-a --out " + t), 1, "export",
+               t + ": cannot be the --out output: it is the file read by --db (runs.db)");
+  }
+  // Another database, and a directory.
+  CheckFails(Run(dir, "report --db runs.db --plot other.db"), 1, "report",
+             "other.db: cannot be the --plot output: it is an SQLite database");
+  CheckFails(Run(dir, "export --db runs.db --run drawer-a --out other.db"), 1, "export",
+             "other.db: cannot be the --out output: it is an SQLite database");
+  CheckFails(Run(dir, "report --db runs.db --plot plots"), 1, "report",
+             "plots: cannot be the --plot output: it is a directory");
+
+  CHECK(ReadText(dir / "runs.db") == before);
+  CHECK(ReadText(dir / "other.db") == other);
+  CHECK(std::filesystem::is_symlink(dir / "alias.db"));
+  CHECK(std::filesystem::is_empty(dir / "plots"));
+  CHECK(dir.Entries() == entries);
+
+  // A plain file is still replaced, through the one atomic writer.
+  const Outcome plot = Run(dir, "report --db runs.db --plot plots/curve.svg");
+  INFO(plot.err);
+  REQUIRE(plot.exit_code == 0);
+  CHECK(ReadText(dir / "plots" / "curve.svg").rfind("<?xml", 0) == 0);
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(dir.path())) {
+    CHECK(entry.path().filename().string().find(".tmp") == std::string::npos);
+  }
+}
+
 }  // namespace boptgmm
