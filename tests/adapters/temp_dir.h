@@ -57,4 +57,16 @@ inline std::string ReadText(const std::filesystem::path& path) {
   return s.str();
 }
 
+/// Paths under `dir` (recursively) that look like a writer's temporary file
+/// (`.<name>.tmp.<pid>.<n>` or an older `<name>.tmp`): empty after any write.
+inline std::vector<std::string> TemporaryFiles(const std::filesystem::path& dir) {
+  std::vector<std::string> found;
+  for (const auto& entry : std::filesystem::recursive_directory_iterator(dir)) {
+    if (entry.path().filename().string().find(".tmp") != std::string::npos) {
+      found.push_back(entry.path().string());
+    }
+  }
+  return found;
+}
+
 }  // namespace boptgmm::testing

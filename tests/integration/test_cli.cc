@@ -273,16 +273,6 @@ TEST_CASE("a config file supplies options and flags override it", "[integration]
   CHECK(quick.out.find("rollout 1:") == std::string::npos);
 }
 
-// Names in `dir` that look like a writer's temporary file.
-std::vector<std::string> Temporaries(const std::filesystem::path& dir) {
-  std::vector<std::string> found;
-  for (const auto& entry : std::filesystem::recursive_directory_iterator(dir)) {
-    const std::string name = entry.path().filename().string();
-    if (name.find(".tmp") != std::string::npos) found.push_back(entry.path().string());
-  }
-  return found;
-}
-
 TEST_CASE("predict refuses a point whose velocity overflows, naming the input row",
           "[integration][cli]") {
   TempDir dir;
@@ -302,7 +292,7 @@ TEST_CASE("predict refuses a point whose velocity overflows, naming the input ro
   const Outcome to_stdout = Run(dir, "predict --policy qs/policy.json --input far.csv");
   CheckFails(to_stdout, 1, "predict", "far.csv: data row 2: ");
   CHECK(to_stdout.out.empty());
-  CHECK(Temporaries(dir.path()).empty());
+  CHECK(testing::TemporaryFiles(dir.path()).empty());
 }
 
 TEST_CASE("predict and fit refuse an output that would destroy an input or a database",
@@ -335,7 +325,7 @@ TEST_CASE("predict and fit refuse an output that would destroy an input or a dat
   CHECK(ReadText(dir / "points.csv") == points);
   CHECK(ReadText(dir / "runs.db") == database);
   CHECK(std::filesystem::is_symlink(dir / "link.json"));
-  CHECK(Temporaries(dir.path()).empty());
+  CHECK(testing::TemporaryFiles(dir.path()).empty());
 }
 
 TEST_CASE("a numerical fit failure names the demonstrations file", "[integration][cli]") {
@@ -367,7 +357,7 @@ TEST_CASE("demos --out and evaluate --trajectories fail cleanly and leave no tem
              "evaluate", "taken: cannot be the --trajectories output: it is a directory");
   CheckFails(Run(dir, "evaluate --policy p.json --task hatch --episodes 1 --trajectories p.json"),
              1, "evaluate", "it is the file read by --policy (p.json)");
-  CHECK(Temporaries(dir.path()).empty());
+  CHECK(testing::TemporaryFiles(dir.path()).empty());
 
   SECTION("on a full disk the message gives the reason and the old file stays") {
     testing::ScratchMount small(dir / "small", 1 << 14);
@@ -384,7 +374,7 @@ TEST_CASE("demos --out and evaluate --trajectories fail cleanly and leave no tem
                1, "evaluate", "small/t.csv: cannot write: No space left on device");
     CHECK(ReadText(dir / "small" / "d.csv") == "old\n");
     CHECK(ReadText(dir / "small" / "t.csv") == "old\n");
-    CHECK(Temporaries(dir / "small").empty());
+    CHECK(testing::TemporaryFiles(dir / "small").empty());
   }
 }
 

@@ -275,9 +275,7 @@ TEST_CASE("report --plot and export --out refuse to overwrite the database",
   INFO(plot.err);
   REQUIRE(plot.exit_code == 0);
   CHECK(ReadText(dir / "plots" / "curve.svg").rfind("<?xml", 0) == 0);
-  for (const auto& entry : std::filesystem::recursive_directory_iterator(dir.path())) {
-    CHECK(entry.path().filename().string().find(".tmp") == std::string::npos);
-  }
+  CHECK(testing::TemporaryFiles(dir.path()).empty());
 }
 
 }  // namespace boptgmm
