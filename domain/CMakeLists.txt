@@ -6,6 +6,18 @@ add_library(boptgmm_domain
   src/gmm.cc
   src/demonstration.cc
   src/em.cc
+  src/em_run.cc
+  src/kmeans.cc
+  src/squarem.cc
+  src/racing.cc
+  src/em_cpu_dispatch.cc
+  # One compilation of EM's inner loops per instruction set, from the same
+  # bodies (em_kernel_bodies.h). The instruction set is chosen by function
+  # attributes inside each file, not by per-file -m flags (see
+  # em_kernels_avx2.cc), so these need no compile options of their own.
+  src/em_kernels_baseline.cc
+  src/em_kernels_avx2.cc
+  src/em_kernels_avx512.cc
   src/gmr.cc
   src/stability.cc
   src/rollout.cc

@@ -8,6 +8,7 @@
 #include <Eigen/Cholesky>
 #include <catch2/catch.hpp>
 
+#include "boptgmm/domain/bits.h"
 #include "boptgmm/domain/demonstration.h"
 #include "boptgmm/domain/em.h"
 #include "boptgmm/domain/errors.h"
@@ -61,6 +62,11 @@ Eigen::MatrixXd CorrelatedRows(int n, int d, std::uint64_t seed) {
     rows.row(r) = (mixing * z).transpose() + Eigen::RowVectorXd::LinSpaced(d, 1.0, 3.0);
   }
   return rows;
+}
+
+// A log-likelihood trace as an Eigen vector, for BitEqual and Fnv1a.
+Eigen::Map<const Eigen::VectorXd> AsVector(const std::vector<double>& values) {
+  return {values.data(), static_cast<Eigen::Index>(values.size())};
 }
 
 double MeanLogDensity(const Gmm& gmm, const Eigen::MatrixXd& rows) {
@@ -337,14 +343,15 @@ TEST_CASE("EM is deterministic for a given engine state", "[domain][em]") {
   RandomEngine second(42);
   const EmResult a = FitGmm(rows, 3, options, first);
   const EmResult b = FitGmm(rows, 3, options, second);
-  CHECK(a.gmm == b.gmm);
-  CHECK(a.summary.log_likelihood_trace == b.summary.log_likelihood_trace);
+  CHECK(BitEqual(a.gmm, b.gmm));
+  CHECK(BitEqual(AsVector(a.summary.log_likelihood_trace),
+                 AsVector(b.summary.log_likelihood_trace)));
   CHECK(a.summary.best_init == b.summary.best_init);
   CHECK(first == second);
 
   RandomEngine other(43);
   const EmResult c = FitGmm(rows, 3, options, other);
-  CHECK_FALSE(a.gmm == c.gmm);
+  CHECK_FALSE(BitEqual(a.gmm, c.gmm));
 }
 
 TEST_CASE("n_init restarts keep the best log-likelihood and use one engine draw",
@@ -358,7 +365,7 @@ TEST_CASE("n_init restarts keep the best log-likelihood and use one engine draw"
   // Restart 0 is the same in both (same base draw, stream 0).
   CHECK(multi.summary.mean_log_likelihood >= single.summary.mean_log_likelihood);
   if (multi.summary.best_init == 0) {
-    CHECK(multi.gmm == single.gmm);
+    CHECK(BitEqual(multi.gmm, single.gmm));
   } else {
     CHECK(multi.summary.mean_log_likelihood > single.summary.mean_log_likelihood);
   }
@@ -406,8 +413,9 @@ TEST_CASE("racing restarts with every restart surviving equals exhaustive bit fo
                                  race_engine);
     INFO("survivors " << survivors << ", SQUAREM "
                       << (acceleration == EmAcceleration::kSquarem) << ", burn-in " << burn_in);
-    CHECK(race.gmm == exhaustive.gmm);
-    CHECK(race.summary.log_likelihood_trace == exhaustive.summary.log_likelihood_trace);
+    CHECK(BitEqual(race.gmm, exhaustive.gmm));
+    CHECK(BitEqual(AsVector(race.summary.log_likelihood_trace),
+                   AsVector(exhaustive.summary.log_likelihood_trace)));
     CHECK(race.summary.best_init == exhaustive.summary.best_init);
     CHECK(race.summary.iterations == exhaustive.summary.iterations);
     CHECK(race.summary.iterations > burn_in);  // the winner was paused and resumed
@@ -555,15 +563,62 @@ TEST_CASE("every compilation of the inner loops gives the same bits", "[domain][
       const EmResult automatic = fit(EmKernels::kAuto);
       for (const EmKernels kernels : {EmKernels::kBaseline, EmKernels::kAvx2}) {
         const EmResult other = fit(kernels);
-        CHECK(other.gmm == automatic.gmm);
-        CHECK(other.summary.log_likelihood_trace == automatic.summary.log_likelihood_trace);
+        CHECK(BitEqual(other.gmm, automatic.gmm));
+        CHECK(BitEqual(AsVector(other.summary.log_likelihood_trace),
+                       AsVector(automatic.summary.log_likelihood_trace)));
         CHECK(other.summary.best_init == automatic.summary.best_init);
       }
     }
   }
 }
 
-
+TEST_CASE("fits keep the bits they had before EM was split into files", "[domain][em]") {
+  // FNV-1a of the fitted parameters, the log-likelihood trace and the
+  // iteration counts, recorded with the single-file em.cc (commit 68ca95e)
+  // for every kernel. A change here changes every stored base policy: it must
+  // be deliberate, and the docs must say so.
+  struct Case {
+    int n;
+    int d;
+    int k;
+    int n_init;
+    EmAcceleration acceleration;
+    RestartSelection selection;
+    const char* fingerprint;
+  };
+  // d = 2 and 6 run the unrolled kernels, d = 8 the general one; 203 rows
+  // leave a partly padded last tile, 400 do not.
+  const std::vector<Case> cases{
+      {203, 2, 3, 1, EmAcceleration::kNone, RestartSelection::kExhaustive, "f8686a8149ea0c79"},
+      {400, 6, 5, 4, EmAcceleration::kNone, RestartSelection::kExhaustive, "a1f4b4c3a312c757"},
+      {400, 6, 5, 4, EmAcceleration::kSquarem, RestartSelection::kExhaustive, "930e0603a7685977"},
+      {400, 6, 7, 6, EmAcceleration::kNone, RestartSelection::kRace, "79ca74fb7e75a97e"},
+      {203, 8, 3, 3, EmAcceleration::kSquarem, RestartSelection::kRace, "5d5cca9bbbadfb56"},
+  };
+  for (std::size_t c = 0; c < cases.size(); ++c) {
+    const Case& test = cases[c];
+    const Eigen::MatrixXd rows = CorrelatedRows(test.n, test.d, 30 + c);
+    for (const EmKernels kernels : {EmKernels::kAuto, EmKernels::kBaseline, EmKernels::kAvx2}) {
+      INFO("case " << c << ", kernels " << static_cast<int>(kernels));
+      RandomEngine rng(7 + c);
+      const EmResult fit = FitGmm(rows, test.d / 2,
+                                  EmOptions{.num_components = test.k,
+                                            .n_init = test.n_init,
+                                            .acceleration = test.acceleration,
+                                            .kernels = kernels,
+                                            .restart_selection = test.selection,
+                                            .race_iterations = 3,
+                                            .race_survivors = 2},
+                                  rng);
+      Fnv1a hash;
+      hash.Add(fit.gmm).Add(AsVector(fit.summary.log_likelihood_trace));
+      const int counts[] = {fit.summary.iterations, fit.summary.best_init,
+                            fit.summary.extrapolations, fit.summary.distinct_initialisations};
+      hash.Add(counts, sizeof counts);
+      CHECK(hash.Hex() == test.fingerprint);
+    }
+  }
+}
 
 }  // namespace
 }  // namespace boptgmm
