@@ -2,7 +2,6 @@
 // per malformed input.
 
 #include <cmath>
-#include <cstring>
 #include <limits>
 
 #include <catch2/catch.hpp>
@@ -11,6 +10,7 @@
 #include "application/fakes.h"
 #include "boptgmm/adapters/files/demo_csv.h"
 #include "boptgmm/adapters/files/file_error.h"
+#include "boptgmm/domain/bits.h"
 #include "boptgmm/domain/random.h"
 
 namespace boptgmm {
@@ -50,8 +50,6 @@ std::vector<Demonstration> AwkwardDemos(bool with_velocities) {
   return demos;
 }
 
-bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
-
 void CheckSameDemos(const std::vector<Demonstration>& a, const std::vector<Demonstration>& b) {
   REQUIRE(a.size() == b.size());
   for (std::size_t d = 0; d < a.size(); ++d) {
@@ -59,10 +57,10 @@ void CheckSameDemos(const std::vector<Demonstration>& a, const std::vector<Demon
     REQUIRE(a[d].positions.rows() == b[d].positions.rows());
     REQUIRE(a[d].velocities.has_value() == b[d].velocities.has_value());
     for (Eigen::Index i = 0; i < a[d].times.size(); ++i) {
-      CHECK(SameBits(a[d].times(i), b[d].times(i)));
+      CHECK(BitEqual(a[d].times(i), b[d].times(i)));
       for (int c = 0; c < 3; ++c) {
-        CHECK(SameBits(a[d].positions(i, c), b[d].positions(i, c)));
-        if (a[d].velocities) CHECK(SameBits((*a[d].velocities)(i, c), (*b[d].velocities)(i, c)));
+        CHECK(BitEqual(a[d].positions(i, c), b[d].positions(i, c)));
+        if (a[d].velocities) CHECK(BitEqual((*a[d].velocities)(i, c), (*b[d].velocities)(i, c)));
       }
     }
   }

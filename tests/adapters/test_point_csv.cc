@@ -2,7 +2,6 @@
 
 #include <charconv>
 #include <cmath>
-#include <cstring>
 #include <limits>
 #include <sstream>
 
@@ -10,9 +9,10 @@
 
 #include "adapters/temp_dir.h"
 #include "application/fakes.h"
-#include "support/numeric_csv.h"
 #include "boptgmm/adapters/files/file_error.h"
 #include "boptgmm/adapters/files/point_csv.h"
+#include "boptgmm/domain/bits.h"
+#include "support/numeric_csv.h"
 
 namespace boptgmm {
 namespace {
@@ -20,11 +20,6 @@ namespace {
 using testing::MessageContains;
 using testing::TempDir;
 using testing::WriteText;
-
-bool SameBits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  return a.rows() == b.rows() && a.cols() == b.cols() &&
-         std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
-}
 
 Eigen::MatrixXd AwkwardVelocities() {
   Eigen::MatrixXd v(4, 3);
@@ -90,7 +85,7 @@ TEST_CASE("velocity CSV writers print every double so it reads back bit-exactly"
 
   MakeVelocityCsvWriter({.path = dir / "v.csv"})->Write(v);
   const std::string file_text = testing::ReadText(dir / "v.csv");
-  CHECK(SameBits(testing::ParseNumericCsv(file_text, &header), v));
+  CHECK(BitEqual(testing::ParseNumericCsv(file_text, &header), v));
   CHECK(header == "vx,vy,vz");
 
   std::ostringstream out;

@@ -1,6 +1,5 @@
 #include <algorithm>
 #include <cmath>
-#include <cstring>
 #include <functional>
 #include <limits>
 #include <string>
@@ -9,6 +8,7 @@
 #include <boost/math/special_functions/beta.hpp>
 #include <catch2/catch.hpp>
 
+#include "boptgmm/domain/bits.h"
 #include "boptgmm/domain/errors.h"
 #include "boptgmm/domain/optimizer/optimizer.h"
 
@@ -22,11 +22,6 @@ Eigen::VectorXd Vec(std::initializer_list<double> values) {
   Eigen::Index i = 0;
   for (const double x : values) v[i++] = x;
   return v;
-}
-
-bool SameBits(const Eigen::VectorXd& a, const Eigen::VectorXd& b) {
-  return a.size() == b.size() &&
-         std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
 }
 
 std::string ThrownMessage(const std::function<void()>& f) {
@@ -100,7 +95,7 @@ TEST_CASE("The initial design follows SMAC's size rule", "[domain][optimizer]") 
   for (int t = 0; t < 14; ++t) {
     const Proposal p = opt.Ask();
     origins.push_back(p.origin);
-    if (t == 0) CHECK(SameBits(p.x, Vec({0.5, 0.5, 0.5})));
+    if (t == 0) CHECK(BitEqual(p.x, Vec({0.5, 0.5, 0.5})));
     opt.Tell(p.id, BowlCost(p.x));
   }
   CHECK(origins[0] == ProposalOrigin::kDefaultPoint);
@@ -123,15 +118,15 @@ TEST_CASE("Two optimisers with the same seed and history propose identical point
   const std::vector<Step> sb = Run(b, 30, BowlCost);
   for (int t = 0; t < 30; ++t) {
     INFO("trial " << t);
-    CHECK(SameBits(sa[t].proposal.x, sb[t].proposal.x));
+    CHECK(BitEqual(sa[t].proposal.x, sb[t].proposal.x));
     CHECK(sa[t].proposal.origin == sb[t].proposal.origin);
   }
-  CHECK(SameBits(a.recommendation().x, b.recommendation().x));
+  CHECK(BitEqual(a.recommendation().x, b.recommendation().x));
 
   Optimizer other(UnitBox(4), options, 1235);
   const std::vector<Step> so = Run(other, 12, BowlCost);
-  CHECK(SameBits(so[0].proposal.x, sa[0].proposal.x));  // both the default point
-  CHECK_FALSE(SameBits(so[1].proposal.x, sa[1].proposal.x));
+  CHECK(BitEqual(so[0].proposal.x, sa[0].proposal.x));  // both the default point
+  CHECK_FALSE(BitEqual(so[1].proposal.x, sa[1].proposal.x));
 }
 
 TEST_CASE("Replaying a stored history into a new optimiser equals continuing",
@@ -155,17 +150,17 @@ TEST_CASE("Replaying a stored history into a new optimiser equals continuing",
       for (int t = resume_at; t < 30; ++t) {
         const Proposal p = resumed.Ask();
         REQUIRE(p.id == steps[t].proposal.id);
-        REQUIRE(SameBits(p.x, steps[t].proposal.x));
+        REQUIRE(BitEqual(p.x, steps[t].proposal.x));
         if (steps[t].failed) {
           resumed.TellFailed(p.id);
         } else {
           resumed.Tell(p.id, steps[t].cost);
         }
       }
-      CHECK(SameBits(resumed.recommendation().x, original.recommendation().x));
+      CHECK(BitEqual(resumed.recommendation().x, original.recommendation().x));
       CHECK(resumed.recommendation_changes() == original.recommendation_changes());
       Optimizer copy = original;  // a copy continues identically too
-      CHECK(SameBits(resumed.Ask().x, copy.Ask().x));
+      CHECK(BitEqual(resumed.Ask().x, copy.Ask().x));
     }
   }
 }
@@ -203,12 +198,12 @@ TEST_CASE("Rejected calls throw InvalidArgument and leave the state unchanged",
   CHECK(opt.history().size() == before_trials);
   REQUIRE(opt.pending().size() == 1);
   CHECK(opt.pending()[0].id == p.id);
-  CHECK(SameBits(opt.recommendation().x, twin.recommendation().x));
+  CHECK(BitEqual(opt.recommendation().x, twin.recommendation().x));
   // The same valid call still does the same thing on both.
   opt.Tell(p.id, BowlCost(p.x));
   twin.Tell(q.id, BowlCost(q.x));
   CHECK(opt.Tell(opt.Ask().id, 0.25).trial == twin.Tell(twin.Ask().id, 0.25).trial);
-  CHECK(SameBits(opt.Ask().x, twin.Ask().x));
+  CHECK(BitEqual(opt.Ask().x, twin.Ask().x));
   CHECK_THROWS_AS(opt.Tell(p.id, 0.5), InvalidArgument);  // told twice
 
   OptimizerOptions bad;
@@ -227,11 +222,11 @@ TEST_CASE("Pending proposals are distinct and can be told in any order", "[domai
   const Proposal a = opt.Ask();
   const Proposal b = opt.Ask();
   CHECK(a.id != b.id);
-  CHECK_FALSE(SameBits(a.x, b.x));
+  CHECK_FALSE(BitEqual(a.x, b.x));
   opt.Tell(b.id, 0.4);
   opt.Tell(a.id, 0.6);
   CHECK(opt.history().size() == 10);
-  CHECK(SameBits(opt.history()[8].x, b.x));
+  CHECK(BitEqual(opt.history()[8].x, b.x));
   CHECK(opt.pending().empty());
 }
 
@@ -258,7 +253,7 @@ TEST_CASE("SMAC's incumbent rule: strictly better replaces, ties keep the older"
           "[domain][optimizer]") {
   Optimizer opt(UnitBox(2), OptimizerOptions::Smac(), 1);
   CHECK(opt.recommendation().trial == -1);
-  CHECK(SameBits(opt.recommendation().x, Vec({0.5, 0.5})));
+  CHECK(BitEqual(opt.recommendation().x, Vec({0.5, 0.5})));
 
   struct Expect {
     Eigen::VectorXd x;
@@ -362,11 +357,11 @@ TEST_CASE("A challenger of the recommendation is evaluated again, the reference 
   // The reference has no more trials than the challenger: it goes first.
   const Proposal first = opt.Ask();
   CHECK(first.origin == ProposalOrigin::kReevaluation);
-  CHECK(SameBits(first.x, Vec({0.5, 0.5})));
+  CHECK(BitEqual(first.x, Vec({0.5, 0.5})));
   opt.Tell(first.id, 0.75);
   const Proposal second = opt.Ask();
   CHECK(second.origin == ProposalOrigin::kReevaluation);
-  CHECK(SameBits(second.x, lucky));
+  CHECK(BitEqual(second.x, lucky));
   // 11/16 successes against the default point's 4/16 is evidence: the
   // lower bound (prior mean 5/18, 16 episodes) is above 5/18.
   const TellResult told = opt.Tell(second.id, 0.375);  // 5/8

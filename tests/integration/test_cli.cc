@@ -4,7 +4,6 @@
 
 #include <charconv>
 #include <cstdlib>
-#include <cstring>
 #include <sstream>
 #include <string>
 
@@ -16,6 +15,7 @@
 #include "support/numeric_csv.h"
 #include "boptgmm/adapters/files/demo_csv.h"
 #include "boptgmm/adapters/files/policy_json.h"
+#include "boptgmm/domain/bits.h"
 #include "boptgmm/domain/gmr.h"
 
 namespace boptgmm {
@@ -116,8 +116,7 @@ TEST_CASE("fit then predict equals in-process GMR of the stored policy, bit for 
     const Eigen::VectorXd s = inputs.row(i).transpose();
     (void)policy.Evaluate(s, workspace, expected);
     for (int c = 0; c < 3; ++c) {
-      const double got = velocities(i, c);
-      if (std::memcmp(&got, &expected(c), sizeof(double)) != 0) ++mismatches;
+      if (!BitEqual(velocities(i, c), expected(c))) ++mismatches;
     }
   }
   CHECK(mismatches == 0);

@@ -3,37 +3,29 @@
 // trials, deep evaluations and episodes, bit for bit. Wall times, statuses
 // of the run and timestamps are left out (they differ between processes).
 
-#include <cstring>
-
 #include <Eigen/Core>
 #include <catch2/catch.hpp>
 
 #include "boptgmm/application/ports/trial_store.h"
+#include "boptgmm/domain/bits.h"
 
 namespace boptgmm::testing {
-
-inline bool SameBits(const Eigen::MatrixXd& a, const Eigen::MatrixXd& b) {
-  return a.rows() == b.rows() && a.cols() == b.cols() &&
-         std::memcmp(a.data(), b.data(), sizeof(double) * static_cast<std::size_t>(a.size())) == 0;
-}
-
-inline bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof(double)) == 0; }
 
 inline void RequireSameOutcomes(const RunHistory& a, const RunHistory& b) {
   REQUIRE(a.trials.size() == b.trials.size());
   for (std::size_t i = 0; i < a.trials.size(); ++i) {
     INFO("trial " << i);
     CHECK(a.trials[i].number == b.trials[i].number);
-    CHECK(SameBits(a.trials[i].update, b.trials[i].update));
+    CHECK(BitEqual(a.trials[i].update, b.trials[i].update));
     CHECK(a.trials[i].status == b.trials[i].status);
     CHECK(a.trials[i].successes == b.trials[i].successes);
-    CHECK(SameBits(a.trials[i].cost, b.trials[i].cost));
+    CHECK(BitEqual(a.trials[i].cost, b.trials[i].cost));
   }
   REQUIRE(a.evaluations.size() == b.evaluations.size());
   for (std::size_t i = 0; i < a.evaluations.size(); ++i) {
     INFO("evaluation " << i);
     CHECK(a.evaluations[i].trial == b.evaluations[i].trial);
-    CHECK(SameBits(a.evaluations[i].update, b.evaluations[i].update));
+    CHECK(BitEqual(a.evaluations[i].update, b.evaluations[i].update));
     CHECK(a.evaluations[i].training_episodes == b.evaluations[i].training_episodes);
     CHECK(a.evaluations[i].successes == b.evaluations[i].successes);
     CHECK(a.evaluations[i].status == b.evaluations[i].status);
@@ -47,12 +39,12 @@ inline void RequireSameOutcomes(const RunHistory& a, const RunHistory& b) {
     CHECK(a.episodes[i].seed == b.episodes[i].seed);
     CHECK(a.episodes[i].reason == b.episodes[i].reason);
     CHECK(a.episodes[i].steps == b.episodes[i].steps);
-    CHECK(SameBits(a.episodes[i].final_progress, b.episodes[i].final_progress));
-    CHECK(SameBits(a.episodes[i].positions, b.episodes[i].positions));
+    CHECK(BitEqual(a.episodes[i].final_progress, b.episodes[i].final_progress));
+    CHECK(BitEqual(a.episodes[i].positions, b.episodes[i].positions));
   }
   REQUIRE(a.run.definition.base_policy.has_value());
   REQUIRE(b.run.definition.base_policy.has_value());
-  CHECK(SameBits(a.run.definition.base_policy->weights(), b.run.definition.base_policy->weights()));
+  CHECK(BitEqual(a.run.definition.base_policy->weights(), b.run.definition.base_policy->weights()));
 }
 
 }  // namespace boptgmm::testing
