@@ -1,11 +1,96 @@
+#include <cmath>
+#include <sstream>
 #include <string>
 
 #include "boptgmm/application/ports/demo_sink.h"
 #include "boptgmm/application/ports/demo_source.h"
+#include "boptgmm/application/ports/environment.h"
 #include "boptgmm/application/ports/point_source.h"
 #include "boptgmm/domain/errors.h"
 
 namespace boptgmm {
+
+namespace {
+
+std::string Precise(double value) {
+  std::ostringstream out;
+  out.precision(17);
+  out << value;
+  return out.str();
+}
+
+// Out of line and not noexcept, so that the throw below is not inside
+// Step's noexcept body (where GCC rejects it under -Werror=terminate); the
+// exception leaving Step calls std::terminate, which prints the message.
+[[noreturn]] void FailStepWithoutEpisode(const std::string& task) {
+  throw InvalidArgument("Environment::Step called before a successful Reset (task '" + task +
+                        "')");
+}
+
+}  // namespace
+
+bool EnvironmentInfo::IsValid(std::string* error) const {
+  const auto fail = [error](const std::string& why) {
+    if (error != nullptr) *error = why;
+    return false;
+  };
+  if (name.empty()) return fail("name is empty");
+  if (horizon < 1) return fail("horizon must be >= 1 step, got " + std::to_string(horizon));
+  if (!(control_period.count() > 0.0) || !std::isfinite(control_period.count())) {
+    return fail("control_period must be finite and > 0 s, got " +
+                Precise(control_period.count()));
+  }
+  if (!std::isfinite(success_threshold)) {
+    return fail("success_threshold must be finite, got " + Precise(success_threshold));
+  }
+  if (progress_unit.empty()) return fail("progress_unit is empty");
+  if (simulation_substeps < 0) {
+    return fail("simulation_substeps must be >= 0, got " + std::to_string(simulation_substeps));
+  }
+  return true;
+}
+
+Observation Environment::Reset(std::uint64_t episode_seed) {
+  // A Reset that throws leaves no episode running.
+  phase_ = Phase::kNoEpisode;
+  refused_command_ = false;
+  std::string why;
+  if (!info().IsValid(&why)) {
+    throw InvalidArgument("Environment '" + info().name + "': invalid EnvironmentInfo: " + why);
+  }
+  const Observation first = DoReset(episode_seed);
+  if (first.time.count() != 0.0) {
+    throw InvalidArgument("Environment '" + info().name + "': Reset(" +
+                          std::to_string(episode_seed) + ") returned an observation at time " +
+                          Precise(first.time.count()) + " s, not 0");
+  }
+  last_ = StepResult{first, EpisodeStatus::kRunning};
+  phase_ = Phase::kRunning;
+  return first;
+}
+
+StepResult Environment::Step(const Eigen::Vector3d& v_object_ee) noexcept {
+  if (phase_ == Phase::kNoEpisode) FailStepWithoutEpisode(info().name);
+  if (phase_ == Phase::kEnded) return last_;
+  if (!v_object_ee.allFinite()) {
+    refused_command_ = true;
+    refused_ = v_object_ee;
+    last_.status = EpisodeStatus::kSimulationError;
+  } else {
+    last_ = DoStep(v_object_ee);
+  }
+  if (last_.status != EpisodeStatus::kRunning) phase_ = Phase::kEnded;
+  return last_;
+}
+
+std::string Environment::FailureMessage() const {
+  if (phase_ != Phase::kEnded || last_.status != EpisodeStatus::kSimulationError) return "";
+  if (refused_command_) {
+    return "non-finite velocity command (" + Precise(refused_.x()) + ", " +
+           Precise(refused_.y()) + ", " + Precise(refused_.z()) + ") m/s";
+  }
+  return DoFailureMessage();
+}
 
 std::vector<Demonstration> DemoSource::Load() {
   std::vector<Demonstration> demonstrations = DoLoad();

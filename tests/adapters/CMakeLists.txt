@@ -1,5 +1,6 @@
 # Suites of the adapters layer.
-boptgmm_add_test(test_adapters_mujoco SOURCES test_mujoco.cc LIBS boptgmm::adapter_mujoco boptgmm::infrastructure)
+boptgmm_add_test(test_adapters_mujoco SOURCES test_mujoco.cc
+  LIBS boptgmm::adapter_mujoco boptgmm::infrastructure boptgmm_allocation_counter)
 boptgmm_add_test(test_adapters_files
   SOURCES test_demo_csv.cc test_point_csv.cc test_policy_json.cc test_synthetic.cc test_port_contracts.cc
   LIBS boptgmm::adapter_files boptgmm::adapter_synthetic nlohmann_json::nlohmann_json)

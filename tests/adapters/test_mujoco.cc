@@ -15,6 +15,7 @@
 #include "boptgmm/domain/random.h"
 #include "boptgmm/infrastructure/thread_pool_executor.h"
 #include "application/fake_environment.h"
+#include "contracts/environment_contract.h"
 
 namespace boptgmm {
 namespace {
@@ -62,6 +63,23 @@ std::string Replace(std::string text, const std::string& from, const std::string
 }
 
 }  // namespace
+
+// One TEST_CASE per task: the contract's SECTIONs must not sit in a loop.
+TEST_CASE("The MuJoCo hatch keeps the Environment contract", "[adapters][mujoco][contract]") {
+  testing::CheckEnvironmentContract(*FactoryFor("hatch"));
+}
+
+TEST_CASE("The MuJoCo drawer keeps the Environment contract", "[adapters][mujoco][contract]") {
+  testing::CheckEnvironmentContract(*FactoryFor("drawer"));
+}
+
+TEST_CASE("The MuJoCo door keeps the Environment contract", "[adapters][mujoco][contract]") {
+  testing::CheckEnvironmentContract(*FactoryFor("door"));
+}
+
+TEST_CASE("The contract covers every MuJoCo task", "[adapters][mujoco][contract]") {
+  CHECK(MujocoTaskNames() == std::vector<std::string>{"hatch", "drawer", "door"});
+}
 
 TEST_CASE("Each task's demonstrator succeeds on randomised episodes", "[adapters][mujoco]") {
   for (const std::string& task : MujocoTaskNames()) {

@@ -45,38 +45,34 @@ class PointMassEnvironment final : public Environment {
     observation_.p_object_ee = task_.start(rng);
     observation_.object_joint = observation_.p_object_ee.x();
     steps_ = 0;
-    status_ = EpisodeStatus::kRunning;
     return observation_;
   }
+  // The port calls this only while the episode runs and with a finite
+  // command (a non-finite one it refuses itself).
   StepResult DoStep(const Eigen::Vector3d& v) noexcept override {
-    if (status_ != EpisodeStatus::kRunning) return {observation_, status_};
-    if (!v.allFinite()) {
-      status_ = EpisodeStatus::kSimulationError;
-      return {observation_, status_};
-    }
     ++steps_;
     observation_.p_object_ee += v * info_.control_period.count();
     observation_.object_joint = observation_.p_object_ee.x();
     observation_.time = steps_ * info_.control_period;
+    EpisodeStatus status = EpisodeStatus::kRunning;
     if (observation_.object_joint >= info_.success_threshold) {
-      status_ = EpisodeStatus::kSuccess;
+      status = EpisodeStatus::kSuccess;
     } else if (task_.outside(observation_.p_object_ee)) {
-      status_ = EpisodeStatus::kLeftWorkspace;
+      status = EpisodeStatus::kLeftWorkspace;
     } else if (steps_ >= info_.horizon) {
-      status_ = EpisodeStatus::kHorizon;
+      status = EpisodeStatus::kHorizon;
     }
-    return {observation_, status_};
+    return {observation_, status};
   }
-  std::string DoFailureMessage() const override {
-    return status_ == EpisodeStatus::kSimulationError ? "fake: non-finite command" : "";
-  }
+  // The point mass itself never fails (only a refused command does, which
+  // the port reports), so the port never asks.
+  std::string DoFailureMessage() const override { return "point-mass: no simulation error"; }
   const EnvironmentInfo& DoInfo() const override { return info_; }
 
   PointMassTask task_;
   EnvironmentInfo info_;
   Observation observation_;
   int steps_ = 0;
-  EpisodeStatus status_ = EpisodeStatus::kHorizon;
 };
 
 class PointMassFactory final : public EnvironmentFactory {

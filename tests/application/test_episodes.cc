@@ -78,7 +78,7 @@ TEST_CASE("RunEpisode ends with the environment's reason and step count", "[appl
     testing::ConstantController controller(Eigen::Vector3d(std::numeric_limits<double>::quiet_NaN(), 0, 0));
     const EpisodeOutcome outcome = RunEpisode(environment, controller, 3);
     CHECK(outcome.reason == EpisodeStatus::kSimulationError);
-    CHECK(outcome.message == "fake: non-finite command");
+    CHECK(outcome.message == "non-finite velocity command (nan, 0, 0) m/s");
   }
 }
 

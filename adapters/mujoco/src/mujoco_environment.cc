@@ -188,10 +188,9 @@ class MujocoEnvironment final : public Environment {
     return last_;
   }
 
+  // The port calls this only while the episode runs and with a finite
+  // command (Environment::Step refuses a non-finite one itself).
   StepResult DoStep(const Eigen::Vector3d& v_object_ee) noexcept override {
-    if (status_ != EpisodeStatus::kRunning) return {last_, status_};
-    if (!v_object_ee.allFinite()) return Fail("non-finite velocity command");
-
     // Object-frame command → world frame, speed-limited, integrated into a
     // target that may lead the end effector by at most max_lead.
     Eigen::Vector3d v_world = R_world_object_ * v_object_ee;

@@ -75,10 +75,20 @@ struct EnvironmentInfo {
   /// Physics steps per control period of a simulated task (from the model's
   /// timestep); 0 for a real device, which has none.
   int simulation_substeps = 0;
+
+  /// True when the facts are usable: a name, horizon >= 1, a finite
+  /// control period > 0, a finite threshold, a unit and substeps >= 0;
+  /// otherwise writes which field is wrong, with its value, into *error.
+  bool IsValid(std::string* error) const;
 };
 
 /// One episode at a time of one task. Not copyable or movable; one instance
 /// per thread (instances made by the same factory may run concurrently).
+///
+/// The public methods keep the promises below for every implementation
+/// (tests/contracts/environment_contract.h checks them): Step runs DoStep
+/// only between a Reset and the end of its episode and only with a finite
+/// command, so implementations need not guard against anything else.
 class Environment {
  public:
   virtual ~Environment() = default;
@@ -88,19 +98,34 @@ class Environment {
   Environment& operator=(Environment&&) = delete;
 
   /// Starts a new episode whose randomisation (object pose, start pose) is a
-  /// function of `episode_seed` alone, and returns the first observation.
-  /// @throws ExternalError (a subclass) when the task cannot be reset.
-  Observation Reset(std::uint64_t episode_seed) { return DoReset(episode_seed); }
+  /// function of `episode_seed` alone, and returns the first observation
+  /// (time 0). Not real-time: it may allocate.
+  /// @throws ExternalError (a subclass) when the task cannot be reset; no
+  ///         episode is running afterwards (Step before the next successful
+  ///         Reset is the programming error below).
+  /// @throws InvalidArgument when the implementation breaks the port: its
+  ///         info() is not valid (EnvironmentInfo::IsValid) or the first
+  ///         observation's time is not 0.
+  Observation Reset(std::uint64_t episode_seed);
 
   /// Commands the end-effector velocity `v_object_ee` (m/s, object frame) for
-  /// one control period. Real-time safe: no allocation, never throws. A
-  /// non-finite command ends the episode with kSimulationError. Once an
-  /// episode has ended, further steps change nothing and return its final
-  /// status. Precondition: Reset was called.
-  StepResult Step(const Eigen::Vector3d& v_object_ee) noexcept { return DoStep(v_object_ee); }
+  /// one control period and returns what the task then reports; the
+  /// observation's time advances by info().control_period. Real-time safe:
+  /// no allocation, never throws. A non-finite command ends the episode with
+  /// kSimulationError (FailureMessage names the command). Once an episode has
+  /// ended, further steps change nothing and return its final observation
+  /// and status. An idle episode ends with kHorizon after exactly
+  /// info().horizon steps.
+  ///
+  /// Precondition: a Reset succeeded. Stepping without one is a programming
+  /// error that cannot be reported by value or exception here: it calls
+  /// std::terminate, after the message "Environment::Step called before a
+  /// successful Reset".
+  StepResult Step(const Eigen::Vector3d& v_object_ee) noexcept;
 
-  /// Why the last episode ended with kSimulationError (empty otherwise).
-  std::string FailureMessage() const { return DoFailureMessage(); }
+  /// Why the last episode ended with kSimulationError; empty when it did not
+  /// (or no episode ran).
+  std::string FailureMessage() const;
 
   const EnvironmentInfo& info() const { return DoInfo(); }
 
@@ -108,10 +133,24 @@ class Environment {
   Environment() = default;
 
  private:
+  // Where the current episode stands, as the port sees it.
+  enum class Phase { kNoEpisode, kRunning, kEnded };
+
+  // Called only by Reset.
   virtual Observation DoReset(std::uint64_t episode_seed) = 0;
+  // Called only while an episode runs (after a successful DoReset, until a
+  // result other than kRunning), with a finite command.
   virtual StepResult DoStep(const Eigen::Vector3d& v_object_ee) noexcept = 0;
+  // Called only when the episode ended with kSimulationError that DoStep
+  // reported; must then say why (non-empty).
   virtual std::string DoFailureMessage() const = 0;
   virtual const EnvironmentInfo& DoInfo() const = 0;
+
+  Phase phase_ = Phase::kNoEpisode;
+  StepResult last_;  // the latest result (the final one once the episode ended)
+  // The command the port refused, when a non-finite one ended the episode.
+  bool refused_command_ = false;
+  Eigen::Vector3d refused_ = Eigen::Vector3d::Zero();
 };
 
 /// Makes environments of one task, one per worker thread. Thread-safe: Create
