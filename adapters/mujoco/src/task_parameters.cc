@@ -76,8 +76,10 @@ MujocoTaskParameters DefaultTaskParameters(std::string_view task_name) {
     for (const std::string& name : MujocoTaskNames()) known += (known.empty() ? "" : ", ") + name;
     throw InvalidArgument("unknown task '" + std::string(task_name) + "' (known: " + known + ")");
   }
-  // Ranges of the reference implementation (REFERENCE.md §2); the lateral
-  // and vertical ranges are the same for every task.
+  // Ranges of the paper's public reference implementation (the environments of
+  // github.com/robot-learning-freiburg/rl_tasks used by
+  // robot-learning-freiburg/bopt_gmm); the lateral and vertical ranges are
+  // the same for every task.
   MujocoTaskParameters p;
   p.name = std::string(task_name);
   p.model_file = p.name + ".xml";

@@ -2,8 +2,8 @@
 /// @file
 /// The error types every layer of bopt-gmm throws and catches.
 ///
-/// The project uses typed exceptions (STYLE.md, rule 5): misuse of an API
-/// throws InvalidArgument naming the offending values; failures from outside
+/// The project reports errors in three tiers, with typed exceptions for the
+/// first two: misuse of an API throws InvalidArgument naming the offending values; failures from outside
 /// (a malformed file, a dead robot, a busy database) throw a subclass of
 /// ExternalError that use-cases catch at their boundary; numerical outcomes
 /// that are not errors come back in summary structs.

@@ -50,8 +50,9 @@ enum class NeighbourBoundary {
   kClip,
 };
 
-/// Settings of the maximiser. Defaults are SMAC3's HPO facade except where
-/// noted (REFERENCE.md §3).
+/// Settings of the maximiser. Defaults are those of SMAC3's
+/// HyperparameterOptimizationFacade (its LocalAndSortedRandomSearch; SMAC3
+/// docs, https://automl.github.io/SMAC3/) except where noted.
 struct AcquisitionMaximizerOptions {
   /// Uniform random candidates scored and sorted (SMAC ≥ 2.1: 10 000).
   int num_random_candidates = 10000;

@@ -12,7 +12,11 @@
 
 namespace boptgmm {
 
-/// Forest settings; defaults are SMAC3's HPO facade (REFERENCE.md §3).
+/// Forest settings; defaults are those of SMAC3's HyperparameterOptimizationFacade
+/// (its random forest, smac.model.random_forest.RandomForest, as configured by
+/// the facade's get_model: 10 trees, bootstrap, every feature at each split,
+/// min 2 samples to split, min 1 per leaf, depth 2^20; SMAC3 docs,
+/// https://automl.github.io/SMAC3/).
 ///
 /// Trees are regression trees that minimise the squared error of y. A split
 /// threshold lies at the midpoint between two neighbouring distinct sorted

@@ -1,0 +1,68 @@
+#include <filesystem>
+#include <fstream>
+#include <random>
+#include <string>
+
+#include <catch2/catch.hpp>
+
+#include "doc_references.h"
+
+namespace fs = std::filesystem;
+using boptgmm::architecture::CheckDocumentReferences;
+
+namespace {
+
+// A scratch tree removed when the test ends.
+class ScratchDocs {
+ public:
+  ScratchDocs() {
+    std::random_device rd;  // test-only: a unique directory name
+    root_ = fs::temp_directory_path() / ("boptgmm-docs-" + std::to_string(rd()));
+    fs::create_directories(root_);
+  }
+  ~ScratchDocs() { fs::remove_all(root_); }
+  void Write(const std::string& relative, const std::string& text) const {
+    fs::create_directories((root_ / relative).parent_path());
+    std::ofstream(root_ / relative) << text;
+  }
+  const fs::path& root() const { return root_; }
+
+ private:
+  fs::path root_;
+};
+
+}  // namespace
+
+TEST_CASE("README.md and docs/*.md point only at files in the repository", "[architecture]") {
+  const auto report = CheckDocumentReferences(BOPTGMM_SOURCE_DIR);
+  INFO(report.Describe());
+  CHECK(report.documents_scanned >= 5);
+  CHECK(report.references_checked >= 100);  // the check really looked at something
+  CHECK(report.dangling.empty());
+}
+
+TEST_CASE("the reference check finds each kind of dangling reference", "[architecture]") {
+  ScratchDocs tree;
+  tree.Write("domain/include/boptgmm/domain/optimizer/sobol.h", "");
+  tree.Write("docs/gmm.md", "");
+  tree.Write("scripts/setup.sh", "");
+  tree.Write("README.md",
+             "See [the GMM notes](docs/gmm.md), `scripts/setup.sh`, optimizer/sobol.h and sobol.h;\n"
+             "https://example.org/notes/x.md, m/s, build/bin/bopt-gmm, /usr/bin/python3 and\n"
+             "tests/domain/test_{a,b}.cc are no references to the tree.\n");
+  tree.Write("docs/usage.md",
+             "Facts are in REFERENCE.md (see notes/em4.md), [missing](other.md),\n"
+             "scripts/gone.sh and domain/src/\n");
+  const auto report = CheckDocumentReferences(tree.root());
+  INFO(report.Describe());
+  CHECK(report.documents_scanned == 3);
+  REQUIRE(report.dangling.size() == 5);
+  // Per line, links first, then names.
+  CHECK(report.dangling[0].reference == "other.md");
+  CHECK(report.dangling[0].document == fs::path("docs/usage.md"));
+  CHECK(report.dangling[0].line == 1);
+  CHECK(report.dangling[1].reference == "REFERENCE.md");
+  CHECK(report.dangling[2].reference == "notes/em4.md");
+  CHECK(report.dangling[3].reference == "scripts/gone.sh");
+  CHECK(report.dangling[4].reference == "domain/src");
+}
