@@ -1,36 +1,17 @@
 #include <filesystem>
-#include <fstream>
-#include <random>
 #include <string>
 
 #include <catch2/catch.hpp>
 
 #include "include_rules.h"
+#include "scratch_tree.h"
 
 namespace fs = std::filesystem;
 using boptgmm::architecture::ProjectRules;
 using boptgmm::architecture::Scan;
+using boptgmm::architecture::ScratchTree;
 
 namespace {
-
-// A scratch tree removed when the test ends.
-class ScratchTree {
- public:
-  ScratchTree() {
-    std::random_device rd;  // test-only: a unique directory name
-    root_ = fs::temp_directory_path() / ("boptgmm-arch-" + std::to_string(rd()));
-    fs::create_directories(root_);
-  }
-  ~ScratchTree() { fs::remove_all(root_); }
-  void Write(const std::string& relative, const std::string& text) const {
-    fs::create_directories((root_ / relative).parent_path());
-    std::ofstream(root_ / relative) << text;
-  }
-  const fs::path& root() const { return root_; }
-
- private:
-  fs::path root_;
-};
 
 void WriteCleanLayers(const ScratchTree& tree) {
   tree.Write("domain/include/boptgmm/domain/a.h", "#include <Eigen/Core>\n#include <vector>\n");

@@ -1,37 +1,14 @@
 #include <filesystem>
-#include <fstream>
-#include <random>
 #include <string>
 
 #include <catch2/catch.hpp>
 
 #include "doc_references.h"
+#include "scratch_tree.h"
 
 namespace fs = std::filesystem;
 using boptgmm::architecture::CheckDocumentReferences;
-
-namespace {
-
-// A scratch tree removed when the test ends.
-class ScratchDocs {
- public:
-  ScratchDocs() {
-    std::random_device rd;  // test-only: a unique directory name
-    root_ = fs::temp_directory_path() / ("boptgmm-docs-" + std::to_string(rd()));
-    fs::create_directories(root_);
-  }
-  ~ScratchDocs() { fs::remove_all(root_); }
-  void Write(const std::string& relative, const std::string& text) const {
-    fs::create_directories((root_ / relative).parent_path());
-    std::ofstream(root_ / relative) << text;
-  }
-  const fs::path& root() const { return root_; }
-
- private:
-  fs::path root_;
-};
-
-}  // namespace
+using boptgmm::architecture::ScratchTree;
 
 TEST_CASE("README.md and docs/*.md point only at files in the repository", "[architecture]") {
   const auto report = CheckDocumentReferences(BOPTGMM_SOURCE_DIR);
@@ -42,7 +19,7 @@ TEST_CASE("README.md and docs/*.md point only at files in the repository", "[arc
 }
 
 TEST_CASE("the reference check finds each kind of dangling reference", "[architecture]") {
-  ScratchDocs tree;
+  ScratchTree tree;
   tree.Write("domain/include/boptgmm/domain/optimizer/sobol.h", "");
   tree.Write("docs/gmm.md", "");
   tree.Write("scripts/setup.sh", "");
