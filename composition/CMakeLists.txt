@@ -3,6 +3,7 @@
 add_executable(bopt-gmm
   src/main.cc
   src/cli.cc
+  src/settings_flags.cc
   src/fit_command.cc
   src/predict_command.cc
   src/inspect_command.cc

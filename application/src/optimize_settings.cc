@@ -14,99 +14,169 @@
 namespace boptgmm {
 namespace {
 
-// Shortest text that reads back to the same double (std::to_chars), so the
-// stored configuration is both readable and exact.
-std::string Exact(double value) {
+// Parses all of `text` as a number with std::from_chars.
+template <typename T>
+bool ParseNumber(std::string_view text, T* value) {
+  T parsed{};
+  const auto result = std::from_chars(text.data(), text.data() + text.size(), parsed);
+  if (result.ec != std::errc() || result.ptr != text.data() + text.size()) return false;
+  *value = parsed;
+  return true;
+}
+
+// The shortest text that reads back to the same double ("0.5", "1e-06").
+std::string BoundText(double value) {
   char buffer[64];
   const auto result = std::to_chars(buffer, buffer + sizeof buffer, value);
   return std::string(buffer, result.ptr);
 }
 
-std::string Bool(bool value) { return value ? "true" : "false"; }
-
-const char* BlockName(CovarianceBlock block) {
-  return block == CovarianceBlock::kState ? "state" : "cross";
+// A range bound as people write it: whole numbers in full ("1000000", not
+// "1e+06"), others as BoundText.
+std::string RangeBoundText(double value) {
+  if (value == std::floor(value) && std::fabs(value) < 1e15) {
+    return std::to_string(static_cast<long long>(value));
+  }
+  return BoundText(value);
 }
 
-const char* StrategyName(StrategyKind strategy) {
-  return strategy == StrategyKind::kSmac ? "smac" : "random";
-}
-
-const char* VelocityName(VelocityEstimate estimate) {
-  return estimate == VelocityEstimate::kBackwardDifference ? "backward" : "central";
-}
-
-// Looks keys up once each and reports the first missing or malformed one.
-class Reader {
- public:
-  explicit Reader(const RunConfiguration& configuration) {
-    for (const auto& [key, value] : configuration) values_.emplace(key, value);
-  }
-
-  const std::string& Text(const std::string& key) const {
-    const auto it = values_.find(key);
-    if (it == values_.end()) {
-      throw InvalidArgument("run configuration: key '" + key + "' is missing");
-    }
-    return it->second;
-  }
-
-  double Double(const std::string& key) const {
-    const std::string& text = Text(key);
-    double value = 0.0;
-    const auto result = std::from_chars(text.data(), text.data() + text.size(), value);
-    if (result.ec != std::errc() || result.ptr != text.data() + text.size()) {
-      Malformed(key, text, "a number");
-    }
-    return value;
-  }
-
-  std::uint64_t Unsigned(const std::string& key) const {
-    const std::string& text = Text(key);
-    std::uint64_t value = 0;
-    const auto result = std::from_chars(text.data(), text.data() + text.size(), value);
-    if (result.ec != std::errc() || result.ptr != text.data() + text.size()) {
-      Malformed(key, text, "an unsigned integer");
-    }
-    return value;
-  }
-
-  int Int(const std::string& key) const {
-    const std::string& text = Text(key);
-    int value = 0;
-    const auto result = std::from_chars(text.data(), text.data() + text.size(), value);
-    if (result.ec != std::errc() || result.ptr != text.data() + text.size()) {
-      Malformed(key, text, "an integer");
-    }
-    return value;
-  }
-
-  bool Bool(const std::string& key) const {
-    const std::string& text = Text(key);
-    if (text == "true") return true;
-    if (text == "false") return false;
-    Malformed(key, text, "true or false");
-  }
-
-  [[noreturn]] static void Malformed(const std::string& key, const std::string& text,
-                                     const char* expected) {
-    throw InvalidArgument("run configuration: key '" + key + "' = '" + text + "' is not " +
-                          expected);
-  }
-
- private:
-  std::map<std::string, std::string> values_;
-};
+constexpr Choice<CovarianceBlock> kBlockChoices[] = {{"state", CovarianceBlock::kState},
+                                                     {"cross", CovarianceBlock::kCross}};
+constexpr Choice<VelocityEstimate> kVelocityChoices[] = {
+    {"backward", VelocityEstimate::kBackwardDifference},
+    {"central", VelocityEstimate::kCentralDifference}};
+constexpr Choice<OptimizationMethod> kMethodChoices[] = {
+    {"bopt", OptimizationMethod::kBayesian}, {"online-gmm", OptimizationMethod::kOnlineGmm}};
+// Stored runs say "smac" for the default strategy (SMAC plus trust-region
+// proposals); the name keeps that meaning everywhere.
+constexpr Choice<StrategyKind> kStrategyChoices[] = {{"smac", StrategyKind::kSmac},
+                                                     {"random", StrategyKind::kRandom}};
 
 }  // namespace
 
-const char* ToString(OptimizationMethod method) {
-  return method == OptimizationMethod::kBayesian ? "bopt" : "online-gmm";
+bool FieldInfo::InRange(double value) const {
+  const bool above = minimum_excluded ? value > minimum : value >= minimum;
+  const bool below = maximum_excluded ? value < maximum : value <= maximum;
+  return above && below;
 }
 
+std::string FieldInfo::RangeText() const {
+  const bool has_minimum = std::isfinite(minimum);
+  const bool has_maximum = std::isfinite(maximum);
+  if (has_minimum && has_maximum) {
+    return std::string("in ") + (minimum_excluded ? "(" : "[") + RangeBoundText(minimum) + ", " +
+           RangeBoundText(maximum) + (maximum_excluded ? ")" : "]");
+  }
+  if (has_minimum) return (minimum_excluded ? "> " : ">= ") + RangeBoundText(minimum);
+  if (has_maximum) return (maximum_excluded ? "< " : "<= ") + RangeBoundText(maximum);
+  return "finite";
+}
+
+FieldInfo FieldInfo::WithKey(std::string new_key) const {
+  FieldInfo copy = *this;
+  copy.key = std::move(new_key);
+  return copy;
+}
+
+FieldInfo FieldInfo::WithoutFlag() const {
+  FieldInfo copy = *this;
+  copy.flag = {};
+  return copy;
+}
+
+template <>
+std::span<const Choice<CovarianceBlock>> ChoicesOf<CovarianceBlock>() {
+  return kBlockChoices;
+}
+template <>
+std::span<const Choice<VelocityEstimate>> ChoicesOf<VelocityEstimate>() {
+  return kVelocityChoices;
+}
+template <>
+std::span<const Choice<OptimizationMethod>> ChoicesOf<OptimizationMethod>() {
+  return kMethodChoices;
+}
+template <>
+std::span<const Choice<StrategyKind>> ChoicesOf<StrategyKind>() {
+  return kStrategyChoices;
+}
+
+std::string FieldText(int value) { return std::to_string(value); }
+std::string FieldText(std::uint64_t value) { return std::to_string(value); }
+std::string FieldText(double value) { return BoundText(value); }
+std::string FieldText(bool value) { return value ? "true" : "false"; }
+std::string FieldText(const std::string& value) { return value; }
+std::string FieldText(const std::optional<double>& value) {
+  return value ? FieldText(*value) : "none";
+}
+std::string FieldText(const UpdateOperators& value) { return value.ToString(); }
+
+bool ParseField(std::string_view text, int* value, std::string* expected) {
+  *expected = "an integer";
+  return ParseNumber(text, value);
+}
+bool ParseField(std::string_view text, std::uint64_t* value, std::string* expected) {
+  *expected = "an unsigned integer";
+  return ParseNumber(text, value);
+}
+bool ParseField(std::string_view text, double* value, std::string* expected) {
+  *expected = "a number";
+  return ParseNumber(text, value);
+}
+bool ParseField(std::string_view text, bool* value, std::string* expected) {
+  *expected = "true or false";
+  if (text != "true" && text != "false") return false;
+  *value = text == "true";
+  return true;
+}
+bool ParseField(std::string_view text, std::string* value, std::string*) {
+  *value = std::string(text);
+  return true;
+}
+bool ParseField(std::string_view text, std::optional<double>* value, std::string* expected) {
+  if (text == "none") {
+    value->reset();
+    return true;
+  }
+  double number = 0.0;
+  if (!ParseField(text, &number, expected)) {
+    *expected = "a number or none";
+    return false;
+  }
+  *value = number;
+  return true;
+}
+bool ParseField(std::string_view text, UpdateOperators* value, std::string* expected) {
+  try {
+    *value = UpdateOperators::Parse(std::string(text));
+    return true;
+  } catch (const InvalidArgument& e) {
+    *expected = std::string("a list of update operators (") + e.what() + ")";
+    return false;
+  }
+}
+
+ConfigurationReader::ConfigurationReader(const RunConfiguration& configuration) {
+  for (const auto& [key, value] : configuration) values_.emplace(key, value);
+}
+
+const std::string* ConfigurationReader::Find(const std::string& key, bool required) const {
+  const auto it = values_.find(key);
+  if (it != values_.end()) return &it->second;
+  if (required) throw InvalidArgument("run configuration: key '" + key + "' is missing");
+  return nullptr;
+}
+
+void ConfigurationReader::Malformed(const std::string& key, const std::string& text,
+                                    const std::string& expected) {
+  throw InvalidArgument("run configuration: key '" + key + "' = '" + text + "' is not " +
+                        expected);
+}
+
+const char* ToString(OptimizationMethod method) { return ChoiceName(method).data(); }
+
 OptimizationMethod OptimizationMethodFromString(const std::string& text) {
-  if (text == "bopt") return OptimizationMethod::kBayesian;
-  if (text == "online-gmm") return OptimizationMethod::kOnlineGmm;
+  if (const auto method = ChoiceNamed<OptimizationMethod>(text)) return *method;
   throw InvalidArgument("unknown method '" + text + "' (known: bopt, online-gmm)");
 }
 
@@ -150,35 +220,10 @@ bool OptimizeSettings::IsValid(std::string* error) const {
 }
 
 RunConfiguration ToConfiguration(const OptimizeSettings& settings, const RunConfiguration& extra) {
-  const UpdateSpaceOptions& update = settings.update;
-  const EmOptions& em = settings.refit_em;
-  RunConfiguration configuration = {
-      {"method", ToString(settings.method)},
-      {"task", settings.task},
-      {"seed", std::to_string(settings.seed)},
-      {"episodes", std::to_string(settings.training_episodes)},
-      {"eval_episodes", std::to_string(settings.episodes_per_trial)},
-      {"deep_eval_episodes", std::to_string(settings.deep_eval_episodes)},
-      {"target", settings.target_success ? Exact(*settings.target_success) : "none"},
-      {"update", update.operators.ToString()},
-      {"update.block", BlockName(update.block)},
-      {"update.weight_bound", Exact(update.weight_bound)},
-      {"update.weight_floor", Exact(update.weight_floor)},
-      {"update.mean_bound", Exact(update.mean_bound)},
-      {"update.means_include_velocity", Bool(update.means_include_velocity)},
-      {"update.velocity_mean_bound", Exact(update.velocity_mean_bound)},
-      {"update.sigma", Exact(update.sigma)},
-      {"strategy", StrategyName(settings.strategy)},
-      {"recommendation.confidence", Exact(settings.recommendation_confidence)},
-      {"recommendation.prior_strength", Exact(settings.recommendation_prior_strength)},
-      {"online.eval_interval", std::to_string(settings.online_eval_interval)},
-      {"refit.components", std::to_string(em.num_components)},
-      {"refit.max_iter", std::to_string(em.max_iter)},
-      {"refit.tol", Exact(em.tol)},
-      {"refit.reg_covar", Exact(em.reg_covar)},
-      {"refit.n_init", std::to_string(em.n_init)},
-      {"refit.velocity_estimate", VelocityName(settings.refit_rows.velocity_estimate)},
-  };
+  RunConfiguration configuration;
+  ConfigurationWriter writer(&configuration);
+  OptimizeSettings copy = settings;  // field lists visit mutable structs
+  VisitOptimizeFields(copy, writer);
   std::set<std::string> keys;
   for (const auto& entry : configuration) keys.insert(entry.first);
   for (const auto& entry : extra) {
@@ -191,46 +236,9 @@ RunConfiguration ToConfiguration(const OptimizeSettings& settings, const RunConf
 }
 
 OptimizeSettings SettingsFromConfiguration(const RunConfiguration& configuration) {
-  const Reader in(configuration);
+  ConfigurationReader reader(configuration);
   OptimizeSettings settings;
-  settings.method = OptimizationMethodFromString(in.Text("method"));
-  settings.task = in.Text("task");
-  settings.seed = in.Unsigned("seed");
-  settings.training_episodes = in.Int("episodes");
-  settings.episodes_per_trial = in.Int("eval_episodes");
-  settings.deep_eval_episodes = in.Int("deep_eval_episodes");
-  if (in.Text("target") != "none") settings.target_success = in.Double("target");
-  UpdateSpaceOptions& update = settings.update;
-  update.operators = UpdateOperators::Parse(in.Text("update"));
-  const std::string& block = in.Text("update.block");
-  if (block != "state" && block != "cross") Reader::Malformed("update.block", block, "state or cross");
-  update.block = block == "state" ? CovarianceBlock::kState : CovarianceBlock::kCross;
-  update.weight_bound = in.Double("update.weight_bound");
-  update.weight_floor = in.Double("update.weight_floor");
-  update.mean_bound = in.Double("update.mean_bound");
-  update.means_include_velocity = in.Bool("update.means_include_velocity");
-  update.velocity_mean_bound = in.Double("update.velocity_mean_bound");
-  update.sigma = in.Double("update.sigma");
-  const std::string& strategy = in.Text("strategy");
-  if (strategy != "smac" && strategy != "random") {
-    Reader::Malformed("strategy", strategy, "smac or random");
-  }
-  settings.strategy = strategy == "smac" ? StrategyKind::kSmac : StrategyKind::kRandom;
-  settings.recommendation_confidence = in.Double("recommendation.confidence");
-  settings.recommendation_prior_strength = in.Double("recommendation.prior_strength");
-  settings.online_eval_interval = in.Int("online.eval_interval");
-  settings.refit_em.num_components = in.Int("refit.components");
-  settings.refit_em.max_iter = in.Int("refit.max_iter");
-  settings.refit_em.tol = in.Double("refit.tol");
-  settings.refit_em.reg_covar = in.Double("refit.reg_covar");
-  settings.refit_em.n_init = in.Int("refit.n_init");
-  const std::string& velocity = in.Text("refit.velocity_estimate");
-  if (velocity != "backward" && velocity != "central") {
-    Reader::Malformed("refit.velocity_estimate", velocity, "backward or central");
-  }
-  settings.refit_rows.velocity_estimate = velocity == "backward"
-                                              ? VelocityEstimate::kBackwardDifference
-                                              : VelocityEstimate::kCentralDifference;
+  VisitOptimizeFields(settings, reader);
   return settings;
 }
 
@@ -247,12 +255,20 @@ std::string DescribeDifference(const RunConfiguration& stored, const RunConfigur
   const auto show = [](const std::optional<std::string>& value) {
     return value ? "'" + *value + "'" : std::string("(absent)");
   };
+  // The flag that sets each settings key, so the user sees what to change.
+  FlagOfKey flag_of_key;
+  OptimizeSettings defaults;
+  VisitOptimizeFields(defaults, flag_of_key);
   std::set<std::string> seen;
   const auto compare = [&](const std::string& key) {
     if (!seen.insert(key).second) return;
     const auto a = ConfigurationValue(stored, key);
     const auto b = ConfigurationValue(requested, key);
-    if (a != b) out << "  " << key << ": stored " << show(a) << ", requested " << show(b) << "\n";
+    if (a == b) return;
+    out << "  " << key << ": stored " << show(a) << ", requested " << show(b);
+    const auto flag = flag_of_key.flags().find(key);
+    if (flag != flag_of_key.flags().end()) out << " (--" << flag->second << ")";
+    out << "\n";
   };
   for (const auto& entry : stored) compare(entry.first);
   for (const auto& entry : requested) compare(entry.first);

@@ -3,8 +3,11 @@
 #include <charconv>
 #include <chrono>
 #include <cmath>
+#include <filesystem>
 #include <fstream>
 #include <iostream>
+#include <sstream>
+#include <system_error>
 
 #include "boptgmm/adapters/files/file_error.h"
 
@@ -92,11 +95,21 @@ Invocation Parse(const CommandInfo& info, const po::options_description& options
   }
   if (invocation.values.count("config")) {
     const std::string path = invocation.values["config"].as<std::string>();
+    // A directory opens as a stream that reads nothing: refuse it rather
+    // than run on the defaults.
+    std::error_code ec;
+    if (std::filesystem::is_directory(path, ec)) {
+      throw FileAccessError(path, "cannot open the config file: it is a directory");
+    }
     std::ifstream file(path);
     if (!file) throw FileAccessError(path, "cannot open the config file");
+    std::ostringstream text;
+    text << file.rdbuf();
+    if (file.bad()) throw FileAccessError(path, "cannot read the config file");
+    std::istringstream lines(text.str());
     try {
       // store() keeps values already set, so the command line wins.
-      po::store(po::parse_config_file(file, in_config_file), invocation.values);
+      po::store(po::parse_config_file(lines, in_config_file), invocation.values);
     } catch (const po::error& e) {
       throw UsageError("config file " + path + ": " + e.what());
     }

@@ -7,6 +7,7 @@
 #include "boptgmm/adapters/mujoco/mujoco_tasks.h"
 #include "boptgmm/application/episodes.h"
 #include "cli.h"
+#include "settings_flags.h"
 #include "simulation_commands.h"
 
 namespace boptgmm::cli {
@@ -23,11 +24,21 @@ const CommandInfo kInfo{
         "(object joints). Episode i uses seed DeriveSeed(S, i); failed episodes are skipped.",
 };
 
+// Recording takes about a tenth of a second per demonstration; the bound
+// keeps a typo from starting a silent job of hours.
+FieldInfo CountField() {
+  return FieldInfo{.flag = "count", .value_name = "N", .help = "demonstrations to record",
+                   .minimum = 1, .maximum = 1000};
+}
+constexpr int kDefaultCount = 10;
+
 po::options_description Options() {
   po::options_description options("Options");
   options.add_options()
-      ("task", po::value<std::string>()->value_name("T")->required(), "hatch, drawer or door")
-      ("count", po::value<int>()->value_name("N")->default_value(10), "demonstrations to record")
+      ("task", po::value<std::string>()->value_name("T")->required(), "hatch, drawer or door");
+  FlagDeclarer flags(options);
+  flags(CountField(), &kDefaultCount);
+  options.add_options()
       ("seed", po::value<std::string>()->value_name("S")->default_value("0"), "run seed")
       ("out", po::value<std::string>()->value_name("FILE")->required(), "demo CSV to write")
       ("model", po::value<std::string>()->value_name("FILE"),
@@ -42,8 +53,9 @@ int RunDemos(int argc, char** argv) {
     const Invocation in = Parse(kInfo, Options(), argc, argv);
     if (in.help_printed) return kExitSuccess;
     Logger log(std::cerr, in.log_level);
-    const int count = Get<int>(in, "count");
-    if (count < 1) throw UsageError("--count must be >= 1, got " + std::to_string(count));
+    int count = kDefaultCount;
+    const FlagReader flags(in);
+    flags(CountField(), &count);
     const std::uint64_t seed = ParseSeed(Get<std::string>(in, "seed"), "--seed");
 
     MujocoEnvironmentConfig config;

@@ -7,6 +7,7 @@
 #include "boptgmm/application/fit_policy.h"
 #include "cli.h"
 #include "commands.h"
+#include "settings_flags.h"
 
 namespace boptgmm::cli {
 namespace {
@@ -19,28 +20,27 @@ const CommandInfo kInfo{
                "JSON. Prints iterations, convergence, mean log-likelihood and BIC.",
 };
 
+// The fit's field list: the EM options, how velocities are estimated and
+// the seed.
+template <typename Archive>
+void VisitFitFields(FitPolicyOptions& options, Archive& archive) {
+  VisitEmFields(options.em, archive, "");
+  VisitTrainingRowFields(options.training_rows, archive, "");
+  archive(FieldInfo{.flag = "seed", .value_name = "S",
+                    .help = "seed of EM's k-means++ initialisation"},
+          &options.seed);
+}
+
 po::options_description Options() {
-  const EmOptions defaults;
   po::options_description options("Options");
   options.add_options()
       ("demos", po::value<std::string>()->value_name("FILE")->required(),
        "demonstrations (CSV: demo,t,x,y,z[,vx,vy,vz])")
-      ("components", po::value<int>()->value_name("K")->required(), "number of components K")
-      ("out", po::value<std::string>()->value_name("FILE")->required(), "policy JSON to write")
-      ("seed", po::value<std::string>()->value_name("S")->default_value("0"),
-       "seed of EM's k-means++ initialisation")
-      ("reg-covar", po::value<double>()->value_name("R")->default_value(
-           defaults.reg_covar, FormatExact(defaults.reg_covar)),
-       "added to every covariance diagonal")
-      ("n-init", po::value<int>()->value_name("N")->default_value(defaults.n_init),
-       "initialisations; the best log-likelihood wins")
-      ("max-iter", po::value<int>()->value_name("N")->default_value(defaults.max_iter),
-       "EM iterations per initialisation")
-      ("tol", po::value<double>()->value_name("T")->default_value(
-           defaults.tol, FormatExact(defaults.tol)),
-       "stop when the mean log-likelihood changes by less")
-      ("velocity-estimate", po::value<std::string>()->value_name("HOW")->default_value("backward"),
-       "backward or central differences when the CSV has no vx,vy,vz")
+      ("out", po::value<std::string>()->value_name("FILE")->required(), "policy JSON to write");
+  FitPolicyOptions defaults;
+  FlagDeclarer flags(options, {"components"});
+  VisitFitFields(defaults, flags);
+  options.add_options()
       ("format", po::value<std::string>()->value_name("FMT")->default_value("text"),
        "output: text or json");
   return options;
@@ -48,20 +48,8 @@ po::options_description Options() {
 
 FitPolicyOptions ToFitOptions(const Invocation& in) {
   FitPolicyOptions options;
-  options.em.num_components = Get<int>(in, "components");
-  options.em.reg_covar = RequireFinite(Get<double>(in, "reg-covar"), "--reg-covar");
-  options.em.n_init = Get<int>(in, "n-init");
-  options.em.max_iter = Get<int>(in, "max-iter");
-  options.em.tol = RequireFinite(Get<double>(in, "tol"), "--tol");
-  options.seed = ParseSeed(Get<std::string>(in, "seed"), "--seed");
-  const std::string estimate = Get<std::string>(in, "velocity-estimate");
-  if (estimate == "backward") {
-    options.training_rows.velocity_estimate = VelocityEstimate::kBackwardDifference;
-  } else if (estimate == "central") {
-    options.training_rows.velocity_estimate = VelocityEstimate::kCentralDifference;
-  } else {
-    throw UsageError("--velocity-estimate: '" + estimate + "' is not one of backward, central");
-  }
+  const FlagReader flags(in);
+  VisitFitFields(options, flags);
   std::string why;
   if (!options.IsValid(&why)) throw UsageError(why);
   return options;

@@ -1,21 +1,73 @@
 #include "optimize_plan.h"
 
 #include <string>
+#include <utility>
 
 #include "boptgmm/adapters/files/demo_csv.h"
 #include "boptgmm/adapters/files/policy_json.h"
+#include "boptgmm/adapters/mujoco/episode_csv.h"
 #include "boptgmm/application/episodes.h"
-#include "boptgmm/domain/random.h"
+#include "boptgmm/application/fit_policy.h"
+#include "settings_flags.h"
 
 namespace boptgmm::cli {
 namespace {
 
-int PositiveFlag(const Invocation& in, const char* name) {
-  const int value = Get<int>(in, name);
-  if (value < 1) throw UsageError(std::string("--") + name + " must be >= 1, got " +
-                                  std::to_string(value));
-  return value;
+// The base fit's field list: where the base policy comes from, in the order
+// of the stored configuration (base.* keys, then model), each key stored only
+// where it applies to the source.
+template <typename Archive>
+void VisitBaseFields(Plan& plan, Archive& archive) {
+  archive(FieldInfo{.key = "base.source"}, &plan.base_source);
+  archive(FieldInfo{.key = "base.path", .stored = plan.base_source != "demonstrator"},
+          &plan.base_path);
+  const bool demonstrator = plan.base_source == "demonstrator";
+  archive(FieldInfo{.flag = "demo-count", .key = "base.demo_count", .value_name = "N",
+                    .help = "demonstrations to record when neither --policy nor --demos is given",
+                    .minimum = 1, .maximum = 1000, .stored = demonstrator},
+          &plan.demo_count);
+  archive(FieldInfo{.flag = "demo-seed", .key = "base.demo_seed", .value_name = "S",
+                    .help = "seed of the recorded demonstrations (default: the task's "
+                            "calibrated one)",
+                    .stored = demonstrator, .flag_has_default = false},
+          &plan.demo_seed);
+  const bool fitted = plan.base_source != "policy";
+  VisitEmField(plan.base_em, archive, "base.", "components", fitted);
+  archive(FieldInfo{.flag = "fit-seed", .key = "base.fit_seed", .value_name = "S",
+                    .help = "seed of the base fit's EM", .stored = fitted},
+          &plan.fit_seed);
+  VisitEmField(plan.base_em, archive, "base.", "reg_covar", fitted);
+  VisitEmField(plan.base_em, archive, "base.", "n_init", fitted);
+  archive(FieldInfo{.flag = "model", .key = "model", .value_name = "FILE",
+                    .help = "MJCF model to load instead of the shipped one",
+                    .stored = !plan.model_path.empty(), .flag_has_default = false},
+          &plan.model_path);
 }
+
+// Demonstrations already in memory, as the fit use-case's source.
+class LoadedDemos final : public DemoSource {
+ public:
+  LoadedDemos(const std::vector<Demonstration>& demonstrations, std::string description)
+      : demonstrations_(demonstrations), description_(std::move(description)) {}
+
+ private:
+  std::vector<Demonstration> DoLoad() override { return demonstrations_; }
+  std::string DoDescribe() const override { return description_; }
+  const std::vector<Demonstration>& demonstrations_;
+  std::string description_;
+};
+
+// Keeps the fitted document in memory: the base policy is stored with the
+// run, not in a file of its own.
+class KeptPolicy final : public PolicyStore {
+ public:
+  std::optional<PolicyDocument> document;
+
+ private:
+  void DoSave(const PolicyDocument& saved) override { document = saved; }
+  PolicyDocument DoLoad() override { return *document; }
+  std::string DoDescribe() const override { return "the run's base policy"; }
+};
 
 }  // namespace
 
@@ -33,55 +85,18 @@ void AddRunOptions(po::options_description& options) {
 
 po::options_description OptimizeOptions() {
   po::options_description options("Options");
+  OptimizeSettings settings;
+  Plan plan;
+  FlagDeclarer flags(options);
+  VisitOptimizeFields(settings, flags);
   options.add_options()
-      ("task", po::value<std::string>()->value_name("T")->default_value("drawer"),
-       "hatch, drawer or door")
-      ("model", po::value<std::string>()->value_name("FILE"),
-       "MJCF model to load instead of the shipped one")
       ("run", po::value<std::string>()->value_name("NAME"),
        "run name (default: <task>-<method>-s<seed>)")
       ("baseline", po::value<std::string>()->value_name("B"),
        "online-gmm: the naive baseline (refit on demos + successful rollouts)")
       ("policy", po::value<std::string>()->value_name("FILE"), "base policy JSON")
-      ("demos", po::value<std::string>()->value_name("FILE"), "demonstrations CSV to fit")
-      ("demo-count", po::value<int>()->value_name("N")->default_value(10),
-       "demonstrations to record when neither --policy nor --demos is given")
-      ("demo-seed", po::value<std::string>()->value_name("S"),
-       "seed of the recorded demonstrations (default: the task's calibrated one)")
-      ("components", po::value<int>()->value_name("K")->default_value(5), "GMM components")
-      ("fit-seed", po::value<std::string>()->value_name("S")->default_value("0"),
-       "seed of the base fit's EM")
-      ("reg-covar", po::value<double>()->value_name("R")->default_value(1e-6),
-       "EM covariance regularisation")
-      ("n-init", po::value<int>()->value_name("N")->default_value(1), "EM restarts")
-      ("update", po::value<std::string>()->value_name("OPS")->default_value("means+eig"),
-       "update operators joined by '+': weights, means, eig, rxyz, rank1")
-      ("block", po::value<std::string>()->value_name("B")->default_value("cross"),
-       "covariance block of eig/rxyz/rank1: state (Σ_s) or cross (Σ_ṡs)")
-      ("weight-bound", po::value<double>()->value_name("W")->default_value(0.1),
-       "weights update bound")
-      ("mean-bound", po::value<double>()->value_name("M")->default_value(0.05),
-       "means update bound (m)")
-      ("means-include-velocity", po::bool_switch(), "means also shift the velocity part")
-      ("sigma", po::value<double>()->value_name("S")->default_value(0.1),
-       "eig factors in [1-S, 1+S], rotations in [-S, S] rad")
-      ("strategy", po::value<std::string>()->value_name("S")->default_value("smac"),
-       "smac (random-forest BO) or random (random search)")
-      ("confidence", po::value<double>()->value_name("C")->default_value(0.95),
-       "confidence that a point beats the base before it becomes the incumbent")
-      ("prior-strength", po::value<double>()->value_name("E")->default_value(16.0),
-       "weight in episodes of the prior centring every point on the base's success rate")
-      ("episodes", po::value<int>()->value_name("N")->default_value(500),
-       "training-episode budget")
-      ("eval-episodes", po::value<int>()->value_name("J")->default_value(8),
-       "episodes per trial")
-      ("deep-eval-episodes", po::value<int>()->value_name("M")->default_value(50),
-       "held-out episodes of each deep evaluation")
-      ("target", po::value<double>()->value_name("P"),
-       "stop once a deep-evaluated incumbent reaches this success rate (0-1]")
-      ("online-eval-interval", po::value<int>()->value_name("B")->default_value(5),
-       "online-gmm: deep-evaluate after every B batches")
-      ("seed", po::value<std::string>()->value_name("S")->default_value("0"), "run seed");
+      ("demos", po::value<std::string>()->value_name("FILE"), "demonstrations CSV to fit");
+  VisitBaseFields(plan, flags);
   AddRunOptions(options);
   return options;
 }
@@ -98,19 +113,10 @@ po::options_description ResumeOptions() {
 std::uint64_t DefaultDemoSeed(const std::string& task) { return task == "drawer" ? 1 : 2; }
 
 RunConfiguration Plan::Extra() const {
-  RunConfiguration extra = {{"base.source", base_source}};
-  if (base_source != "demonstrator") extra.emplace_back("base.path", base_path);
-  if (base_source == "demonstrator") {
-    extra.emplace_back("base.demo_count", std::to_string(demo_count));
-    extra.emplace_back("base.demo_seed", std::to_string(demo_seed));
-  }
-  if (base_source != "policy") {
-    extra.emplace_back("base.components", std::to_string(base_em.num_components));
-    extra.emplace_back("base.fit_seed", std::to_string(fit_seed));
-    extra.emplace_back("base.reg_covar", FormatExact(base_em.reg_covar));
-    extra.emplace_back("base.n_init", std::to_string(base_em.n_init));
-  }
-  if (!model_path.empty()) extra.emplace_back("model", model_path);
+  RunConfiguration extra;
+  ConfigurationWriter writer(&extra);
+  Plan copy = *this;  // field lists visit mutable structs
+  VisitBaseFields(copy, writer);
   return extra;
 }
 
@@ -134,15 +140,16 @@ void ReadRunOptions(const Invocation& in, Plan* plan) {
 Plan PlanFromFlags(const Invocation& in) {
   Plan plan;
   ReadRunOptions(in, &plan);
-  plan.task = Get<std::string>(in, "task");
+  OptimizeSettings& settings = plan.settings;
+  const FlagReader flags(in);
+  VisitOptimizeFields(settings, flags);
+  VisitBaseFields(plan, flags);
+  plan.task = settings.task;
   try {
     (void)DefaultTaskParameters(plan.task);
   } catch (const InvalidArgument& e) {
     throw UsageError(std::string("--task: ") + e.what());
   }
-  if (in.values.count("model")) plan.model_path = Get<std::string>(in, "model");
-  OptimizeSettings& settings = plan.settings;
-  settings.task = plan.task;
   if (in.values.count("baseline")) {
     const std::string baseline = Get<std::string>(in, "baseline");
     if (baseline != "online-gmm") {
@@ -163,45 +170,9 @@ Plan PlanFromFlags(const Invocation& in) {
     plan.base_source = "demos";
     plan.base_path = Get<std::string>(in, "demos");
   }
-  plan.demo_count = PositiveFlag(in, "demo-count");
-  plan.demo_seed = in.values.count("demo-seed")
-                       ? ParseSeed(Get<std::string>(in, "demo-seed"), "--demo-seed")
-                       : DefaultDemoSeed(plan.task);
-  plan.base_em.num_components = PositiveFlag(in, "components");
-  plan.base_em.reg_covar = RequireFinite(Get<double>(in, "reg-covar"), "--reg-covar");
-  plan.base_em.n_init = PositiveFlag(in, "n-init");
-  plan.fit_seed = ParseSeed(Get<std::string>(in, "fit-seed"), "--fit-seed");
-  try {
-    settings.update.operators = UpdateOperators::Parse(Get<std::string>(in, "update"));
-  } catch (const InvalidArgument& e) {
-    throw UsageError(std::string("--update: ") + e.what());
-  }
-  const std::string block = Get<std::string>(in, "block");
-  if (block != "state" && block != "cross") {
-    throw UsageError("--block must be state or cross, got '" + block + "'");
-  }
-  settings.update.block = block == "state" ? CovarianceBlock::kState : CovarianceBlock::kCross;
-  settings.update.weight_bound = RequireFinite(Get<double>(in, "weight-bound"), "--weight-bound");
-  settings.update.mean_bound = RequireFinite(Get<double>(in, "mean-bound"), "--mean-bound");
-  settings.update.means_include_velocity = Get<bool>(in, "means-include-velocity");
-  settings.update.sigma = RequireFinite(Get<double>(in, "sigma"), "--sigma");
-  const std::string strategy = Get<std::string>(in, "strategy");
-  if (strategy != "smac" && strategy != "random") {
-    throw UsageError("--strategy must be smac or random, got '" + strategy + "'");
-  }
-  settings.strategy = strategy == "smac" ? StrategyKind::kSmac : StrategyKind::kRandom;
-  settings.recommendation_confidence = RequireFinite(Get<double>(in, "confidence"), "--confidence");
-  settings.recommendation_prior_strength =
-      RequireFinite(Get<double>(in, "prior-strength"), "--prior-strength");
-  settings.training_episodes = PositiveFlag(in, "episodes");
-  settings.episodes_per_trial = PositiveFlag(in, "eval-episodes");
-  settings.deep_eval_episodes = PositiveFlag(in, "deep-eval-episodes");
-  if (in.values.count("target")) {
-    settings.target_success = RequireFinite(Get<double>(in, "target"), "--target");
-  }
-  settings.online_eval_interval = PositiveFlag(in, "online-eval-interval");
+  if (!in.values.count("demo-seed")) plan.demo_seed = DefaultDemoSeed(plan.task);
+  // Refits use the base fit's EM settings.
   settings.refit_em = plan.base_em;
-  settings.seed = ParseSeed(Get<std::string>(in, "seed"), "--seed");
   std::string error;
   if (!settings.IsValid(&error)) throw UsageError(error);
   plan.run = in.values.count("run") ? Get<std::string>(in, "run")
@@ -213,32 +184,16 @@ Plan PlanFromFlags(const Invocation& in) {
   return plan;
 }
 
-// Fills a resume plan from the stored run's configuration.
 void PlanFromStoredRun(const RunRecord& record, Plan* plan) {
   const RunConfiguration& stored = record.definition.configuration;
-  plan->settings = SettingsFromConfiguration(stored);
+  try {
+    plan->settings = SettingsFromConfiguration(stored);
+    ConfigurationReader reader(stored);
+    VisitBaseFields(*plan, reader);
+  } catch (const InvalidArgument& e) {
+    throw ExternalError("run '" + record.definition.name + "': " + e.what());
+  }
   plan->task = plan->settings.task;
-  const auto value = [&](const char* key) {
-    const auto found = ConfigurationValue(stored, key);
-    if (!found) {
-      throw ExternalError("run '" + record.definition.name + "' lacks configuration key '" +
-                          key + "'");
-    }
-    return *found;
-  };
-  plan->base_source = value("base.source");
-  if (plan->base_source != "demonstrator") plan->base_path = value("base.path");
-  if (plan->base_source == "demonstrator") {
-    plan->demo_count = std::stoi(value("base.demo_count"));
-    plan->demo_seed = std::stoull(value("base.demo_seed"));
-  }
-  if (plan->base_source != "policy") {
-    plan->base_em.num_components = std::stoi(value("base.components"));
-    plan->fit_seed = std::stoull(value("base.fit_seed"));
-    plan->base_em.reg_covar = std::stod(value("base.reg_covar"));
-    plan->base_em.n_init = std::stoi(value("base.n_init"));
-  }
-  if (const auto model = ConfigurationValue(stored, "model")) plan->model_path = *model;
 }
 
 BasePolicy MakeBasePolicy(const Plan& plan, const MujocoEnvironmentConfig& config,
@@ -248,8 +203,10 @@ BasePolicy MakeBasePolicy(const Plan& plan, const MujocoEnvironmentConfig& confi
     base.gmm = MakeJsonPolicyStore({.path = plan.base_path})->Load().gmm;
     return base;
   }
+  std::string origin;
   if (plan.base_source == "demos") {
     base.demonstrations = MakeDemoCsvReader({.path = plan.base_path})->Load();
+    origin = plan.base_path;
   } else {
     const auto environment = environments.Create();
     const auto demonstrator = MakeScriptedDemonstrator(config.task);
@@ -259,16 +216,20 @@ BasePolicy MakeBasePolicy(const Plan& plan, const MujocoEnvironmentConfig& confi
     log.Info("recorded " + std::to_string(plan.demo_count) + " " + plan.task +
              " demonstrations in " + std::to_string(attempts) + " attempts (seed " +
              std::to_string(plan.demo_seed) + ")");
+    origin = std::to_string(plan.demo_count) + " recorded " + plan.task + " demonstrations";
   }
   // A resumed run's base policy is the stored one; only its demonstrations
   // (for refits) are needed again.
   if (plan.resume) return base;
-  RandomEngine rng(plan.fit_seed);
-  const EmResult fit = FitGmm(BuildTrainingRows(base.demonstrations), 3, plan.base_em, rng);
+  LoadedDemos demos(base.demonstrations, origin);
+  KeptPolicy kept;
+  const FitPolicyResult fit =
+      FitPolicy(demos, kept).Run({.em = plan.base_em, .training_rows = {}, .seed = plan.fit_seed},
+                                 Provenance{});
   log.Info("fitted the base policy: K = " + std::to_string(plan.base_em.num_components) + ", " +
-           std::to_string(fit.summary.iterations) + " EM iterations, mean log-likelihood " +
-           Format(fit.summary.mean_log_likelihood));
-  base.gmm = fit.gmm;
+           std::to_string(fit.summary().iterations) + " EM iterations, mean log-likelihood " +
+           Format(fit.summary().mean_log_likelihood));
+  base.gmm = fit.document.gmm;
   return base;
 }
 

@@ -1,5 +1,6 @@
 // bopt-gmm quickstart: the whole first-run loop on synthetic data, in a second.
 
+#include <algorithm>
 #include <filesystem>
 #include <iostream>
 #include <system_error>
@@ -14,6 +15,7 @@
 #include "boptgmm/domain/stability.h"
 #include "cli.h"
 #include "commands.h"
+#include "settings_flags.h"
 
 namespace boptgmm::cli {
 namespace {
@@ -40,12 +42,15 @@ po::options_description Options() {
   options.add_options()
       ("seed", po::value<std::string>()->value_name("S")->default_value("0"),
        "seed of the demonstrations and of EM")
-      ("demos", po::value<int>()->value_name("N")->default_value(10), "number of demonstrations")
-      ("components", po::value<int>()->value_name("K")->default_value(5), "number of components")
+      ("demos", po::value<int>()->value_name("N")->default_value(10), "number of demonstrations");
+  EmOptions defaults;
+  FlagDeclarer flags(options);
+  VisitEmField(defaults, flags, "", "components");
+  options.add_options()
       ("out", po::value<std::string>()->value_name("DIR")->default_value("bopt-gmm-quickstart"),
        "directory for demos.csv and policy.json (created if missing)")
       ("rollouts", po::value<int>()->value_name("N")->default_value(3),
-       "roll-outs from the first N demos' starts");
+       "roll-outs from the first N demos' starts (at most --demos; default: 3 or fewer)");
   return options;
 }
 
@@ -59,15 +64,23 @@ int RunQuickstart(int argc, char** argv) {
     demo_config.num_demos = Get<int>(in, "demos");
     demo_config.seed = ParseSeed(Get<std::string>(in, "seed"), "--seed");
     FitPolicyOptions fit_options;
-    fit_options.em.num_components = Get<int>(in, "components");
+    const FlagReader flags(in);
+    VisitEmField(fit_options.em, flags, "", "components");
     fit_options.em.n_init = kQuickstartInits;
     fit_options.training_rows.velocity_estimate = kQuickstartVelocities;
     fit_options.seed = demo_config.seed;
-    const int rollouts = Get<int>(in, "rollouts");
+    // The default asks for 3 roll-outs, or one per demonstration when fewer.
+    const int rollouts = in.values["rollouts"].defaulted()
+                             ? std::min(Get<int>(in, "rollouts"), demo_config.num_demos)
+                             : Get<int>(in, "rollouts");
     std::string why;
     if (!demo_config.IsValid(&why)) throw UsageError("--demos: " + why);
     if (!fit_options.IsValid(&why)) throw UsageError(why);
-    if (rollouts < 0) throw UsageError("--rollouts must be >= 0, got " + std::to_string(rollouts));
+    // Roll-outs start from the demonstrations' first samples, one each.
+    if (rollouts < 0 || rollouts > demo_config.num_demos) {
+      throw UsageError("--rollouts must be in [0, " + std::to_string(demo_config.num_demos) +
+                       "] (one per demonstration, --demos), got " + std::to_string(rollouts));
+    }
     Logger log(std::cerr, in.log_level);
 
     const std::filesystem::path dir = Get<std::string>(in, "out");
@@ -100,7 +113,7 @@ int RunQuickstart(int argc, char** argv) {
     const GmrPolicy policy(result.document.gmm);
     std::cout << StabilityLine(AnalyzeStability(policy)) << "\n";
     const RolloutOptions rollout_options{.dt = 0.01, .steps = 3000, .stop_speed = 1e-3};
-    for (int i = 0; i < rollouts && i < static_cast<int>(demos.size()); ++i) {
+    for (int i = 0; i < rollouts; ++i) {
       const Eigen::VectorXd start = demos[static_cast<std::size_t>(i)].positions.row(0).transpose();
       const RolloutResult rollout = Rollout(policy, start, rollout_options);
       const Eigen::VectorXd end = rollout.states.bottomRows(1).transpose();

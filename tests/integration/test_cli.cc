@@ -195,7 +195,15 @@ TEST_CASE("bad flags exit 2 with one line", "[integration][cli]") {
   CheckFails(Run(dir, fit + "--components 3 --bogus"), 2, "fit", "unrecognised option '--bogus'");
   CheckFails(Run(dir, "fit --demos qs/demos.csv --out p.json"), 2, "fit", "'--components' is required");
   CheckFails(Run(dir, fit + "--components three"), 2, "fit", "('three') for option '--components' is invalid");
-  CheckFails(Run(dir, fit + "--components 0"), 2, "fit", "num_components");
+  CheckFails(Run(dir, fit + "--components 0"), 2, "fit",
+             "--components must be in [1, 10000], got 0");
+  CheckFails(Run(dir, fit + "--components 3 --n-init 0"), 2, "fit",
+             "--n-init must be in [1, 1000], got 0");
+  CheckFails(Run(dir, fit + "--components 3 --tol 0"), 2, "fit", "--tol must be > 0, got 0");
+  CheckFails(Run(dir, fit + "--components 3 --reg-covar -1"), 2, "fit",
+             "--reg-covar must be >= 0, got -1");
+  CheckFails(Run(dir, fit + "--components 3 --velocity-estimate forward"), 2, "fit",
+             "--velocity-estimate must be backward or central, got 'forward'");
   CheckFails(Run(dir, fit + "--components 3 --seed -1"), 2, "fit", "--seed: '-1' is not an integer");
   CheckFails(Run(dir, fit + "--components 3 --tol nan"), 2, "fit", "--tol");
   CheckFails(Run(dir, fit + "--components 3 --format xml"), 2, "fit", "--format: 'xml' is not one of text, json");
@@ -269,6 +277,98 @@ TEST_CASE("a config file supplies options and flags override it", "[integration]
   CHECK(MakeDemoCsvReader({.path = dir / "q" / "demos.csv"})->Load().size() == 4);
   CHECK(quick.out.find("rollout 0:") != std::string::npos);
   CHECK(quick.out.find("rollout 1:") == std::string::npos);
+}
+
+TEST_CASE("a config path that is a directory is refused, like one that cannot be opened",
+          "[integration][cli]") {
+  TempDir dir;
+  std::filesystem::create_directory(dir / "settings");
+  CheckFails(Run(dir, "fit --config settings"), 1, "fit",
+             "settings: cannot open the config file: it is a directory");
+  // optimize stops before anything starts: no database, no run.
+  CheckFails(Run(dir, "optimize --config settings"), 1, "optimize",
+             "settings: cannot open the config file: it is a directory");
+  CHECK_FALSE(std::filesystem::exists(dir / "runs.db"));
+  CheckFails(Run(dir, "optimize --config absent.cfg"), 1, "optimize",
+             "absent.cfg: cannot open the config file");
+}
+
+TEST_CASE("counts are bounded, and every range error names the flag as typed",
+          "[integration][cli]") {
+  TempDir dir;
+  CheckFails(Run(dir, "optimize --demo-count 100000000"), 2, "optimize",
+             "--demo-count must be in [1, 1000], got 100000000");
+  CheckFails(Run(dir, "optimize --components 0"), 2, "optimize",
+             "--components must be in [1, 10000], got 0");
+  CheckFails(Run(dir, "optimize --episodes 0"), 2, "optimize",
+             "--episodes must be in [1, 1000000], got 0");
+  CheckFails(Run(dir, "optimize --eval-episodes 20000"), 2, "optimize",
+             "--eval-episodes must be in [1, 10000], got 20000");
+  CheckFails(Run(dir, "optimize --deep-eval-episodes 0"), 2, "optimize",
+             "--deep-eval-episodes must be in [1, 100000], got 0");
+  CheckFails(Run(dir, "optimize --online-eval-interval 0"), 2, "optimize",
+             "--online-eval-interval must be in [1, 100000], got 0");
+  CheckFails(Run(dir, "optimize --n-init 5000"), 2, "optimize",
+             "--n-init must be in [1, 1000], got 5000");
+  CheckFails(Run(dir, "optimize --confidence 1"), 2, "optimize",
+             "--confidence must be in (0, 1), got 1");
+  CheckFails(Run(dir, "optimize --target 0"), 2, "optimize", "--target must be in (0, 1], got 0");
+  CheckFails(Run(dir, "optimize --prior-strength 0"), 2, "optimize",
+             "--prior-strength must be > 0, got 0");
+  CheckFails(Run(dir, "optimize --sigma nan"), 2, "optimize", "--sigma: nan is not finite");
+  CheckFails(Run(dir, "optimize --block diagonal"), 2, "optimize",
+             "--block must be state or cross, got 'diagonal'");
+  CheckFails(Run(dir, "optimize --strategy smac-exact"), 2, "optimize",
+             "--strategy must be smac or random, got 'smac-exact'");
+  CheckFails(Run(dir, "optimize --seed -1"), 2, "optimize", "--seed: '-1' is not an integer");
+  CheckFails(Run(dir, "demos --task drawer --count 100000000 --out d.csv"), 2, "demos",
+             "--count must be in [1, 1000], got 100000000");
+  // A config file's values are checked the same way.
+  WriteText(dir / "big.cfg", "demo-count = 5000\n");
+  CheckFails(Run(dir, "optimize --config big.cfg"), 2, "optimize",
+             "--demo-count must be in [1, 1000], got 5000");
+  CHECK_FALSE(std::filesystem::exists(dir / "runs.db"));
+  CHECK_FALSE(std::filesystem::exists(dir / "d.csv"));
+}
+
+TEST_CASE("help shows defaults as people write them", "[integration][cli]") {
+  TempDir dir;
+  const Outcome optimize = Run(dir, "optimize --help");
+  REQUIRE(optimize.exit_code == 0);
+  for (const char* shown : {"--reg-covar R (=1e-06)", "--weight-bound W (=0.1)",
+                            "--mean-bound M (=0.05)", "--sigma S (=0.1)",
+                            "--confidence C (=0.95)", "--prior-strength E (=16)",
+                            "--episodes N (=500)", "--strategy S (=smac)",
+                            "--update OPS (=means+eig)", "--block B (=cross)",
+                            "--demo-count N (=10)", "--seed S (=0)"}) {
+    INFO(shown);
+    CHECK(optimize.out.find(shown) != std::string::npos);
+  }
+  CHECK(optimize.out.find("0000000") == std::string::npos);
+  CHECK(optimize.out.find("in [1, 1000]") != std::string::npos);
+  const Outcome fit = Run(dir, "fit --help");
+  REQUIRE(fit.exit_code == 0);
+  CHECK(fit.out.find("--tol T (=0.001)") != std::string::npos);
+  CHECK(fit.out.find("--reg-covar R (=1e-06)") != std::string::npos);
+  CHECK(fit.out.find("0000000") == std::string::npos);
+}
+
+TEST_CASE("quickstart runs every roll-out asked for or refuses the count",
+          "[integration][cli]") {
+  TempDir dir;
+  CheckFails(Run(dir, "quickstart --rollouts 100"), 2, "quickstart",
+             "--rollouts must be in [0, 10] (one per demonstration, --demos), got 100");
+  CHECK_FALSE(std::filesystem::exists(dir / "bopt-gmm-quickstart"));
+  const Outcome twelve = Run(dir, "quickstart --demos 12 --rollouts 12 --out q12");
+  INFO(twelve.err);
+  REQUIRE(twelve.exit_code == 0);
+  CHECK(twelve.out.find("\nrollout 11: start (") != std::string::npos);
+  CHECK(twelve.out.find("\nrollout 12:") == std::string::npos);
+  // The default of 3 asks for no more roll-outs than there are demonstrations.
+  const Outcome two = Run(dir, "quickstart --demos 2 --out q2");
+  REQUIRE(two.exit_code == 0);
+  CHECK(two.out.find("\nrollout 1: start (") != std::string::npos);
+  CHECK(two.out.find("\nrollout 2:") == std::string::npos);
 }
 
 }  // namespace

@@ -7,6 +7,7 @@
 #include <string>
 
 #include "boptgmm/application/ports/trial_store.h"
+#include "boptgmm/application/settings_fields.h"
 #include "boptgmm/domain/demonstration.h"
 #include "boptgmm/domain/em.h"
 #include "boptgmm/domain/optimizer/optimizer.h"
@@ -76,6 +77,81 @@ struct OptimizeSettings {
   bool IsValid(std::string* error) const;
 };
 
+template <>
+std::span<const Choice<OptimizationMethod>> ChoicesOf<OptimizationMethod>();
+/// The optimiser's strategies by the one name each has everywhere (flags,
+/// the benchmark, docs and stored runs): "smac" is SMAC's random-forest BO
+/// with the trust-region proposals of OptimizerOptions (the default),
+/// "random" random search. (The benchmark's SMAC3-exact variant,
+/// OptimizerOptions::Smac(), is "smac-exact"; runs cannot use it.)
+template <>
+std::span<const Choice<StrategyKind>> ChoicesOf<StrategyKind>();
+
+/// Skips the flags of a field list (fields that are stored, but set from
+/// other flags, like the refit's EM options that copy the base fit's).
+template <typename Archive>
+class WithoutFlags {
+ public:
+  explicit WithoutFlags(Archive& inner) : inner_(inner) {}
+  template <typename T>
+  void operator()(const FieldInfo& info, T* value) {
+    inner_(info.WithoutFlag(), value);
+  }
+
+ private:
+  Archive& inner_;
+};
+
+/// The field list of OptimizeSettings, in the order of the stored
+/// configuration (which must never change: stored runs compare by it).
+template <typename Archive>
+void VisitOptimizeFields(OptimizeSettings& s, Archive& archive) {
+  archive(FieldInfo{.key = "method", .help = "bopt or online-gmm"}, &s.method);
+  archive(FieldInfo{.flag = "task", .key = "task", .value_name = "T",
+                    .help = "hatch, drawer or door"},
+          &s.task);
+  archive(FieldInfo{.flag = "seed", .key = "seed", .value_name = "S", .help = "run seed"},
+          &s.seed);
+  archive(FieldInfo{.flag = "episodes", .key = "episodes", .value_name = "N",
+                    .help = "training-episode budget", .minimum = 1, .maximum = 1e6},
+          &s.training_episodes);
+  archive(FieldInfo{.flag = "eval-episodes", .key = "eval_episodes", .value_name = "J",
+                    .help = "episodes per trial", .minimum = 1, .maximum = 10000},
+          &s.episodes_per_trial);
+  archive(FieldInfo{.flag = "deep-eval-episodes", .key = "deep_eval_episodes", .value_name = "M",
+                    .help = "held-out episodes of each deep evaluation", .minimum = 1,
+                    .maximum = 100000},
+          &s.deep_eval_episodes);
+  archive(FieldInfo{.flag = "target", .key = "target", .value_name = "P",
+                    .help = "stop once a deep-evaluated incumbent reaches this success rate",
+                    .minimum = 0, .maximum = 1, .minimum_excluded = true},
+          &s.target_success);
+  VisitUpdateSpaceFields(s.update, archive);
+  archive(FieldInfo{.flag = "strategy", .key = "strategy", .value_name = "S",
+                    .help = "smac (random-forest BO with trust-region proposals) or random "
+                            "(random search)"},
+          &s.strategy);
+  archive(FieldInfo{.flag = "confidence", .key = "recommendation.confidence", .value_name = "C",
+                    .help = "confidence that a point beats the base before it becomes the "
+                            "incumbent",
+                    .minimum = 0, .maximum = 1, .minimum_excluded = true,
+                    .maximum_excluded = true},
+          &s.recommendation_confidence);
+  archive(FieldInfo{.flag = "prior-strength", .key = "recommendation.prior_strength",
+                    .value_name = "E",
+                    .help = "weight in episodes of the prior centring every point on the base's "
+                            "success rate",
+                    .minimum = 0, .minimum_excluded = true},
+          &s.recommendation_prior_strength);
+  archive(FieldInfo{.flag = "online-eval-interval", .key = "online.eval_interval",
+                    .value_name = "B", .help = "online-gmm: deep-evaluate after every B batches",
+                    .minimum = 1, .maximum = 100000},
+          &s.online_eval_interval);
+  WithoutFlags<Archive> stored_only(archive);
+  VisitEmFields(s.refit_em, stored_only, "refit.");
+  VisitTrainingRowFields(s.refit_rows, stored_only, "refit.");
+}
+
 /// The canonical configuration of `settings`, followed by `extra` entries
 /// the caller records (e.g. where the base policy came from). Keys of
 /// `extra` must not repeat the settings' own keys.
@@ -94,7 +170,8 @@ std::optional<std::string> ConfigurationValue(const RunConfiguration& configurat
                                               const std::string& key);
 
 /// One line per differing key, "  key: stored 'a', requested 'b'" (a missing
-/// key shows as "(absent)"); empty when the two are equal.
+/// key shows as "(absent)"), followed by " (--flag)" for a settings key that
+/// a flag sets; empty when the two are equal.
 std::string DescribeDifference(const RunConfiguration& stored, const RunConfiguration& requested);
 
 /// The run seed's independent streams.
