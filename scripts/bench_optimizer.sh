@@ -90,20 +90,20 @@ mkdir -p "$out"
 # is False); smaller budgets are separate runs because the initial design
 # depends on the budget.
 matrix=(
-  "branin-100|hybrid smac random|--function branin --dims 2 --budget 100 --no-default"
-  "branin-200|hybrid smac random|--function branin --dims 2 --budget 200 --no-default"
-  "hartmann6-100|hybrid smac random|--function hartmann6 --dims 6 --budget 100 --no-default"
-  "hartmann6-200|hybrid smac random|--function hartmann6 --dims 6 --budget 200 --no-default"
-  "ackley30-100|hybrid smac random|--function ackley --dims 30 --budget 100 --no-default"
-  "ackley30-200|hybrid smac random|--function ackley --dims 30 --budget 200 --no-default"
-  "ackley50-100|hybrid smac random|--function ackley --dims 50 --budget 100 --no-default"
-  "ackley50-200|hybrid smac random|--function ackley --dims 50 --budget 200 --no-default"
-  "noisy-A35|hybrid smac random|--function noisy-binary --dims 35 --width 0.35 --p0 0.3 --active 35 --budget 62"
-  "noisy-A5|hybrid smac random|--function noisy-binary --dims 35 --width 0.35 --p0 0.3 --active 5 --budget 62"
+  "branin-100|smac smac-exact random|--function branin --dims 2 --budget 100 --no-default"
+  "branin-200|smac smac-exact random|--function branin --dims 2 --budget 200 --no-default"
+  "hartmann6-100|smac smac-exact random|--function hartmann6 --dims 6 --budget 100 --no-default"
+  "hartmann6-200|smac smac-exact random|--function hartmann6 --dims 6 --budget 200 --no-default"
+  "ackley30-100|smac smac-exact random|--function ackley --dims 30 --budget 100 --no-default"
+  "ackley30-200|smac smac-exact random|--function ackley --dims 30 --budget 200 --no-default"
+  "ackley50-100|smac smac-exact random|--function ackley --dims 50 --budget 100 --no-default"
+  "ackley50-200|smac smac-exact random|--function ackley --dims 50 --budget 200 --no-default"
+  "noisy-A35|smac smac-exact random|--function noisy-binary --dims 35 --width 0.35 --p0 0.3 --active 35 --budget 62"
+  "noisy-A5|smac smac-exact random|--function noisy-binary --dims 35 --width 0.35 --p0 0.3 --active 5 --budget 62"
   # SMAC3 as the reference implementation ran it: lowest observed cost, with
   # and without the centre, against random search with the same rule.
-  "noisy-A35-smacrule|smac random|--function noisy-binary --dims 35 --width 0.35 --p0 0.3 --active 35 --budget 62 --recommend smac"
-  "noisy-A35-smacrule-nodefault|smac random|--function noisy-binary --dims 35 --width 0.35 --p0 0.3 --active 35 --budget 62 --recommend smac --no-default"
+  "noisy-A35-smacrule|smac-exact random|--function noisy-binary --dims 35 --width 0.35 --p0 0.3 --active 35 --budget 62 --recommend observed"
+  "noisy-A35-smacrule-nodefault|smac-exact random|--function noisy-binary --dims 35 --width 0.35 --p0 0.3 --active 35 --budget 62 --recommend observed --no-default"
 )
 files=()
 for entry in "${matrix[@]}"; do

@@ -27,7 +27,7 @@ struct Args {
   int budget = 100;
   int seeds = 1;
   std::uint64_t first_seed = 1;
-  std::string strategy = "hybrid";
+  std::string strategy = "smac";
   std::string recommend;  // empty: per function (see usage)
   double width = 0.35;
   double p0 = 0.3;
@@ -55,8 +55,8 @@ struct Args {
 
 void PrintUsage(std::ostream& out) {
   out << "usage: bopt-gmm-bench optimizer --function NAME --dims D --budget N --seeds S\n"
-         "           [--strategy hybrid|smac|random] [--first-seed K]\n"
-         "           [--recommend smac|predicted|robust] [--no-default]\n"
+         "           [--strategy smac|smac-exact|random] [--first-seed K]\n"
+         "           [--recommend observed|predicted|robust] [--no-default]\n"
          "           [--acquisition ei|logei] [--candidates M] [--ls-cap N] [--random-prob X]\n"
          "           [--tr-share X] [--tr-initial L] [--tr-failures N] [--tr-successes N]\n"
          "           [--tr-perturbed N] [--tr-model gp|forest] [--reevaluate SHARE]\n"
@@ -65,9 +65,11 @@ void PrintUsage(std::ostream& out) {
          "\n"
          "functions: branin (D=2), hartmann3 (D=3), hartmann6 (D=6), ackley, levy, rosenbrock,\n"
          "           noisy-binary (maximised success fraction; cost = 1 - fraction)\n"
-         "strategies: smac = SMAC3's HPO facade as is; hybrid = the optimiser's default\n"
-         "           (SMAC plus trust-region proposals); random = random search.\n"
-         "recommend: smac = lowest observed cost (default for deterministic functions),\n"
+         "strategies (named as in `bopt-gmm optimize --strategy` and stored runs):\n"
+         "           smac = the optimiser's default (SMAC plus trust-region proposals);\n"
+         "           smac-exact = SMAC3's HPO facade as is; random = random search.\n"
+         "recommend: observed = lowest observed cost, SMAC's incumbent rule (default for\n"
+         "           deterministic functions),\n"
          "           predicted = lowest forest-predicted cost, robust = Beta-binomial\n"
          "           lower bound (default for noisy-binary).\n"
          "reevaluate: share of trials that may re-evaluate a challenger of the recommendation\n"
@@ -167,19 +169,22 @@ bool ParseArgs(int argc, char** argv, Args* args) {
 
 OptimizerOptions MakeOptions(const Args& args, bool noisy) {
   OptimizerOptions options;
-  if (args.strategy == "smac") {
+  if (args.strategy == "smac-exact") {
     options = OptimizerOptions::Smac();
   } else if (args.strategy == "random") {
     options.strategy = StrategyKind::kRandom;
-  } else if (args.strategy != "hybrid") {
-    throw InvalidArgument("unknown strategy '" + args.strategy + "' (hybrid, smac, random)");
+  } else if (args.strategy == "hybrid") {
+    // The bench's former name of the default, refused rather than guessed.
+    throw InvalidArgument("strategy 'hybrid' is now called 'smac' (SMAC3 as is: 'smac-exact')");
+  } else if (args.strategy != "smac") {
+    throw InvalidArgument("unknown strategy '" + args.strategy + "' (smac, smac-exact, random)");
   }
   options.budget = args.budget;
   options.evaluate_default_point = args.evaluate_default;
   const std::string recommend = !args.recommend.empty() ? args.recommend
                                 : noisy                 ? "robust"
-                                                        : "smac";
-  if (recommend == "smac") {
+                                                        : "observed";
+  if (recommend == "observed") {
     options.recommendation.rule = RecommendationRule::kLowestObservedCost;
   } else if (recommend == "predicted") {
     options.recommendation.rule = RecommendationRule::kLowestPredictedCost;
@@ -189,7 +194,7 @@ OptimizerOptions MakeOptions(const Args& args, bool noisy) {
     options.recommendation.episodes_per_trial = args.episodes;
   } else {
     throw InvalidArgument("unknown recommendation rule '" + recommend +
-                          "' (smac, predicted, robust)");
+                          "' (observed, predicted, robust)");
   }
   if (args.acquisition == "logei") {
     options.smac.acquisition = AcquisitionKind::kLogExpectedImprovementLog;
