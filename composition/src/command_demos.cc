@@ -24,8 +24,8 @@ const CommandInfo kInfo{
         "(object joints). Episode i uses seed DeriveSeed(S, i); failed episodes are skipped.",
 };
 
-// Recording takes about a tenth of a second per demonstration; the bound
-// keeps a typo from starting a silent job of hours.
+// Recording takes about 13 ms of CPU per drawer demonstration (100 in 1.3 s
+// user time); the bound keeps a typo from starting a silent job of hours.
 FieldInfo CountField() {
   return FieldInfo{.flag = "count", .value_name = "N", .help = "demonstrations to record",
                    .minimum = 1, .maximum = 1000};
