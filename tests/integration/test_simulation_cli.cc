@@ -118,7 +118,7 @@ TEST_CASE("Simulation commands fail with one line and the documented exit code",
   CheckFails(Run(dir, "evaluate --task drawer --policy policy.json --episodes 0"), 2, "evaluate",
              "--episodes must be >= 1");
   CheckFails(Run(dir, "demos --task drawer --count 0 --out x.csv"), 2, "demos",
-             "--count must be >= 1");
+             "--count must be in [1, 1000], got 0");
   CheckFails(Run(dir, "evaluate --task drawer --policy policy.json --format xml"), 2, "evaluate",
              "--format");
   CheckFails(Run(dir, "evaluate --task drawer"), 2, "evaluate", "--policy");
