@@ -430,5 +430,28 @@ TEST_CASE("graph prints the component graph in DOT", "[integration][optimize]") 
   CHECK(outcome.out.find("digraph") != std::string::npos);
 }
 
+TEST_CASE("the base policy is what fit makes of the same demonstrations, bit for bit",
+          "[integration][optimize]") {
+  // optimize records the task's demonstrations and fits them with the fit
+  // use-case; `demos` + `fit` with the same seeds must give the same GMM.
+  TempDir dir;
+  REQUIRE(RunCli(dir, "demos --task door --count 7 --seed 5 --out d.csv").exit_code == 0);
+  REQUIRE(RunCli(dir, "fit --demos d.csv --components 4 --n-init 2 --reg-covar 1e-5 --seed 9 "
+                      "--out fit.json").exit_code == 0);
+  const CliOutcome run = RunCli(
+      dir, "optimize --task door --demo-count 7 --demo-seed 5 --components 4 --n-init 2 "
+           "--reg-covar 1e-5 --fit-seed 9 --episodes 4 --eval-episodes 4 --deep-eval-episodes 2 "
+           "--run base");
+  INFO(run.err);
+  REQUIRE(run.exit_code == 0);
+  REQUIRE(RunCli(dir, "export --run base --evaluation 0 --out base.json").exit_code == 0);
+  const nlohmann::json fitted = nlohmann::json::parse(ReadFile(dir / "fit.json"));
+  const nlohmann::json base = nlohmann::json::parse(ReadFile(dir / "base.json"));
+  for (const char* key : {"weights", "means", "covariances"}) {
+    INFO(key);
+    CHECK(fitted.at(key) == base.at(key));
+  }
+}
+
 }  // namespace
 }  // namespace boptgmm::testing
