@@ -13,6 +13,7 @@
 #include <optional>
 #include <string>
 
+#include "bench_args.h"
 #include "bench_commands.h"
 #include "boptgmm/domain/errors.h"
 #include "boptgmm/domain/optimizer/optimizer.h"
@@ -88,17 +89,27 @@ bool ParseArgs(int argc, char** argv, Args* args) {
       if (i + 1 >= argc) throw InvalidArgument("option " + flag + " needs a value");
       return argv[++i];
     };
+    // A whole number in [minimum, maximum] (std::stoi would take "12abc").
+    auto integer = [&](int minimum, int maximum) {
+      const std::string text = value();
+      int number = 0;
+      if (!ParseInt(text.c_str(), minimum, maximum, &number)) {
+        throw InvalidArgument(flag + " needs an integer in [" + std::to_string(minimum) + ", " +
+                              std::to_string(maximum) + "], got '" + text + "'");
+      }
+      return number;
+    };
     if (flag == "--help" || flag == "-h") {
       PrintUsage(std::cout);
       std::exit(0);
     } else if (flag == "--function") {
       args->function = value();
     } else if (flag == "--dims") {
-      args->dims = std::stoi(value());
+      args->dims = integer(1, 1000);
     } else if (flag == "--budget") {
-      args->budget = std::stoi(value());
+      args->budget = integer(1, 1000000);
     } else if (flag == "--seeds") {
-      args->seeds = std::stoi(value());
+      args->seeds = integer(1, 100000);
     } else if (flag == "--first-seed") {
       args->first_seed = std::stoull(value());
     } else if (flag == "--strategy") {
@@ -110,27 +121,27 @@ bool ParseArgs(int argc, char** argv, Args* args) {
     } else if (flag == "--p0") {
       args->p0 = std::stod(value());
     } else if (flag == "--active") {
-      args->active = std::stoi(value());
+      args->active = integer(0, 1000);
     } else if (flag == "--episodes") {
-      args->episodes = std::stoi(value());
+      args->episodes = integer(1, 10000);
     } else if (flag == "--no-default") {
       args->evaluate_default = false;
     } else if (flag == "--acquisition") {
       args->acquisition = value();
     } else if (flag == "--candidates") {
-      args->candidates = std::stoi(value());
+      args->candidates = integer(0, 10000000);
     } else if (flag == "--tr-share") {
       args->tr_share = std::stod(value());
     } else if (flag == "--ls-cap") {
-      args->ls_cap = std::stoi(value());
+      args->ls_cap = integer(0, 10000000);
     } else if (flag == "--random-prob") {
       args->random_probability = std::stod(value());
     } else if (flag == "--tr-initial") {
       args->tr_initial = std::stod(value());
     } else if (flag == "--tr-failures") {
-      args->tr_failures = std::stoi(value());
+      args->tr_failures = integer(0, 100000);
     } else if (flag == "--tr-successes") {
-      args->tr_successes = std::stoi(value());
+      args->tr_successes = integer(1, 100000);
     } else if (flag == "--tr-perturbed") {
       args->tr_perturbed = std::stod(value());
     } else if (flag == "--starts") {
