@@ -173,6 +173,17 @@ Plan PlanFromFlags(const Invocation& in) {
   if (!in.values.count("demo-seed")) plan.demo_seed = DefaultDemoSeed(plan.task);
   // Refits use the base fit's EM settings.
   settings.refit_em = plan.base_em;
+  // The checks that span two flags, named by both (IsValid below names fields).
+  if (settings.training_episodes < settings.episodes_per_trial) {
+    throw UsageError("--episodes " + std::to_string(settings.training_episodes) +
+                     " is below one trial of --eval-episodes " +
+                     std::to_string(settings.episodes_per_trial));
+  }
+  const UpdateOperators& operators = settings.update.operators;
+  if ((operators.eig || operators.rank1) && !(settings.update.sigma < 1.0)) {
+    throw UsageError("--sigma must be < 1 with eig or rank1 in --update (factors 1 - sigma stay "
+                     "positive), got " + FormatExact(settings.update.sigma));
+  }
   std::string error;
   if (!settings.IsValid(&error)) throw UsageError(error);
   plan.run = in.values.count("run") ? Get<std::string>(in, "run")

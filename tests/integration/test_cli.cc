@@ -316,6 +316,10 @@ TEST_CASE("counts are bounded, and every range error names the flag as typed",
   CheckFails(Run(dir, "optimize --prior-strength 0"), 2, "optimize",
              "--prior-strength must be > 0, got 0");
   CheckFails(Run(dir, "optimize --sigma nan"), 2, "optimize", "--sigma: nan is not finite");
+  CheckFails(Run(dir, "optimize --sigma 1.5"), 2, "optimize",
+             "--sigma must be < 1 with eig or rank1 in --update");
+  CheckFails(Run(dir, "optimize --episodes 4"), 2, "optimize",
+             "--episodes 4 is below one trial of --eval-episodes 8");
   CheckFails(Run(dir, "optimize --block diagonal"), 2, "optimize",
              "--block must be state or cross, got 'diagonal'");
   CheckFails(Run(dir, "optimize --strategy smac-exact"), 2, "optimize",
