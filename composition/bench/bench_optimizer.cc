@@ -13,6 +13,7 @@
 #include <optional>
 #include <string>
 
+#include "bench_args.h"
 #include "bench_commands.h"
 #include "boptgmm/domain/errors.h"
 #include "boptgmm/domain/optimizer/optimizer.h"
@@ -27,7 +28,7 @@ struct Args {
   int budget = 100;
   int seeds = 1;
   std::uint64_t first_seed = 1;
-  std::string strategy = "hybrid";
+  std::string strategy = "smac";
   std::string recommend;  // empty: per function (see usage)
   double width = 0.35;
   double p0 = 0.3;
@@ -55,8 +56,8 @@ struct Args {
 
 void PrintUsage(std::ostream& out) {
   out << "usage: bopt-gmm-bench optimizer --function NAME --dims D --budget N --seeds S\n"
-         "           [--strategy hybrid|smac|random] [--first-seed K]\n"
-         "           [--recommend smac|predicted|robust] [--no-default]\n"
+         "           [--strategy smac|smac-exact|random] [--first-seed K]\n"
+         "           [--recommend observed|predicted|robust] [--no-default]\n"
          "           [--acquisition ei|logei] [--candidates M] [--ls-cap N] [--random-prob X]\n"
          "           [--tr-share X] [--tr-initial L] [--tr-failures N] [--tr-successes N]\n"
          "           [--tr-perturbed N] [--tr-model gp|forest] [--reevaluate SHARE]\n"
@@ -65,9 +66,11 @@ void PrintUsage(std::ostream& out) {
          "\n"
          "functions: branin (D=2), hartmann3 (D=3), hartmann6 (D=6), ackley, levy, rosenbrock,\n"
          "           noisy-binary (maximised success fraction; cost = 1 - fraction)\n"
-         "strategies: smac = SMAC3's HPO facade as is; hybrid = the optimiser's default\n"
-         "           (SMAC plus trust-region proposals); random = random search.\n"
-         "recommend: smac = lowest observed cost (default for deterministic functions),\n"
+         "strategies (named as in `bopt-gmm optimize --strategy` and stored runs):\n"
+         "           smac = the optimiser's default (SMAC plus trust-region proposals);\n"
+         "           smac-exact = SMAC3's HPO facade as is; random = random search.\n"
+         "recommend: observed = lowest observed cost, SMAC's incumbent rule (default for\n"
+         "           deterministic functions),\n"
          "           predicted = lowest forest-predicted cost, robust = Beta-binomial\n"
          "           lower bound (default for noisy-binary).\n"
          "reevaluate: share of trials that may re-evaluate a challenger of the recommendation\n"
@@ -86,17 +89,27 @@ bool ParseArgs(int argc, char** argv, Args* args) {
       if (i + 1 >= argc) throw InvalidArgument("option " + flag + " needs a value");
       return argv[++i];
     };
+    // A whole number in [minimum, maximum] (std::stoi would take "12abc").
+    auto integer = [&](int minimum, int maximum) {
+      const std::string text = value();
+      int number = 0;
+      if (!ParseInt(text.c_str(), minimum, maximum, &number)) {
+        throw InvalidArgument(flag + " needs an integer in [" + std::to_string(minimum) + ", " +
+                              std::to_string(maximum) + "], got '" + text + "'");
+      }
+      return number;
+    };
     if (flag == "--help" || flag == "-h") {
       PrintUsage(std::cout);
       std::exit(0);
     } else if (flag == "--function") {
       args->function = value();
     } else if (flag == "--dims") {
-      args->dims = std::stoi(value());
+      args->dims = integer(1, 1000);
     } else if (flag == "--budget") {
-      args->budget = std::stoi(value());
+      args->budget = integer(1, 1000000);
     } else if (flag == "--seeds") {
-      args->seeds = std::stoi(value());
+      args->seeds = integer(1, 100000);
     } else if (flag == "--first-seed") {
       args->first_seed = std::stoull(value());
     } else if (flag == "--strategy") {
@@ -108,27 +121,27 @@ bool ParseArgs(int argc, char** argv, Args* args) {
     } else if (flag == "--p0") {
       args->p0 = std::stod(value());
     } else if (flag == "--active") {
-      args->active = std::stoi(value());
+      args->active = integer(0, 1000);
     } else if (flag == "--episodes") {
-      args->episodes = std::stoi(value());
+      args->episodes = integer(1, 10000);
     } else if (flag == "--no-default") {
       args->evaluate_default = false;
     } else if (flag == "--acquisition") {
       args->acquisition = value();
     } else if (flag == "--candidates") {
-      args->candidates = std::stoi(value());
+      args->candidates = integer(0, 10000000);
     } else if (flag == "--tr-share") {
       args->tr_share = std::stod(value());
     } else if (flag == "--ls-cap") {
-      args->ls_cap = std::stoi(value());
+      args->ls_cap = integer(0, 10000000);
     } else if (flag == "--random-prob") {
       args->random_probability = std::stod(value());
     } else if (flag == "--tr-initial") {
       args->tr_initial = std::stod(value());
     } else if (flag == "--tr-failures") {
-      args->tr_failures = std::stoi(value());
+      args->tr_failures = integer(0, 100000);
     } else if (flag == "--tr-successes") {
-      args->tr_successes = std::stoi(value());
+      args->tr_successes = integer(1, 100000);
     } else if (flag == "--tr-perturbed") {
       args->tr_perturbed = std::stod(value());
     } else if (flag == "--starts") {
@@ -167,19 +180,22 @@ bool ParseArgs(int argc, char** argv, Args* args) {
 
 OptimizerOptions MakeOptions(const Args& args, bool noisy) {
   OptimizerOptions options;
-  if (args.strategy == "smac") {
+  if (args.strategy == "smac-exact") {
     options = OptimizerOptions::Smac();
   } else if (args.strategy == "random") {
     options.strategy = StrategyKind::kRandom;
-  } else if (args.strategy != "hybrid") {
-    throw InvalidArgument("unknown strategy '" + args.strategy + "' (hybrid, smac, random)");
+  } else if (args.strategy == "hybrid") {
+    // The bench's former name of the default, refused rather than guessed.
+    throw InvalidArgument("strategy 'hybrid' is now called 'smac' (SMAC3 as is: 'smac-exact')");
+  } else if (args.strategy != "smac") {
+    throw InvalidArgument("unknown strategy '" + args.strategy + "' (smac, smac-exact, random)");
   }
   options.budget = args.budget;
   options.evaluate_default_point = args.evaluate_default;
   const std::string recommend = !args.recommend.empty() ? args.recommend
                                 : noisy                 ? "robust"
-                                                        : "smac";
-  if (recommend == "smac") {
+                                                        : "observed";
+  if (recommend == "observed") {
     options.recommendation.rule = RecommendationRule::kLowestObservedCost;
   } else if (recommend == "predicted") {
     options.recommendation.rule = RecommendationRule::kLowestPredictedCost;
@@ -189,7 +205,7 @@ OptimizerOptions MakeOptions(const Args& args, bool noisy) {
     options.recommendation.episodes_per_trial = args.episodes;
   } else {
     throw InvalidArgument("unknown recommendation rule '" + recommend +
-                          "' (smac, predicted, robust)");
+                          "' (observed, predicted, robust)");
   }
   if (args.acquisition == "logei") {
     options.smac.acquisition = AcquisitionKind::kLogExpectedImprovementLog;
