@@ -5,6 +5,7 @@
 #include "boptgmm/adapters/files/demo_csv.h"
 #include "boptgmm/adapters/files/policy_json.h"
 #include "boptgmm/application/fit_policy.h"
+#include "boptgmm/infrastructure/atomic_file.h"
 #include "cli.h"
 #include "commands.h"
 #include "settings_flags.h"
@@ -68,6 +69,7 @@ int RunFit(int argc, char** argv) {
     // Wiring: CSV demonstrations in, JSON policy out.
     const std::string demos_path = Get<std::string>(in, "demos");
     const std::string out_path = Get<std::string>(in, "out");
+    CheckOutputTarget("--out", out_path, {{"--demos", demos_path}});
     const auto demos = MakeDemoCsvReader({.path = demos_path});
     const auto store = MakeJsonPolicyStore({.path = out_path});
     log.Info("fitting " + std::to_string(options.em.num_components) + " components to " +

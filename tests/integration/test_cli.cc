@@ -325,9 +325,12 @@ TEST_CASE("predict and fit refuse an output that would destroy an input or a dat
              "predict", "runs.db: cannot be the --output output: it is an SQLite database");
   CheckFails(Run(dir, "predict --policy p.json --input points.csv --output qs"), 1, "predict",
              "qs: cannot be the --output output: it is a directory");
-  // fit has no early check of its own: the writer itself refuses a database.
   CheckFails(Run(dir, "fit --demos qs/demos.csv --components 2 --out runs.db"), 1, "fit",
-             "runs.db: cannot write: it is an SQLite database");
+             "runs.db: cannot be the --out output: it is an SQLite database");
+  const std::string demos = ReadText(dir / "qs" / "demos.csv");
+  CheckFails(Run(dir, "fit --demos qs/demos.csv --components 2 --out ./qs/../qs/demos.csv"), 1,
+             "fit", "cannot be the --out output: it is the file read by --demos");
+  CHECK(ReadText(dir / "qs" / "demos.csv") == demos);
   CHECK(ReadText(dir / "p.json") == policy);
   CHECK(ReadText(dir / "points.csv") == points);
   CHECK(ReadText(dir / "runs.db") == database);

@@ -54,7 +54,8 @@ struct OptimizeSettings {
   int episodes_per_trial = 8;
   /// Episodes of each deep evaluation (held-out seeds, same for every one).
   int deep_eval_episodes = 50;
-  /// Stop once a deep-evaluated incumbent reaches this success rate.
+  /// Stop once a deep-evaluated policy (the base included) reaches this
+  /// success rate.
   std::optional<double> target_success;
   /// kOnlineGmm: deep-evaluate the current model after every this many
   /// batches (and after the last).
@@ -123,7 +124,7 @@ void VisitOptimizeFields(OptimizeSettings& s, Archive& archive) {
                     .maximum = 100000},
           &s.deep_eval_episodes);
   archive(FieldInfo{.flag = "target", .key = "target", .value_name = "P",
-                    .help = "stop once a deep-evaluated incumbent reaches this success rate",
+                    .help = "stop once a deep-evaluated policy (the base included) reaches this success rate",
                     .minimum = 0, .maximum = 1, .minimum_excluded = true},
           &s.target_success);
   VisitUpdateSpaceFields(s.update, archive);
