@@ -69,7 +69,7 @@ struct TrialTally {
 TrialTally Tally(const std::vector<EpisodeRecord>& records) {
   TrialTally tally;
   for (const EpisodeRecord& record : records) {
-    if (record.reason == ToString(EpisodeStatus::kSimulationError)) continue;
+    if (record.reason == EpisodeStatus::kSimulationError) continue;
     ++tally.counted;
     if (record.success()) ++tally.successes;
   }
@@ -259,7 +259,7 @@ class Driver {
         record.owner = owner;
         record.index = index;
         record.seed = seed;
-        record.reason = std::string(ToString(episode.reason));
+        record.reason = episode.reason;
         record.steps = episode.steps;
         record.final_progress = episode.final_progress;
         record.duration_seconds = (ports_.clock.Monotonic() - begin).count();

@@ -167,7 +167,7 @@ RunListing MakeRunListing(const RunReport& report) {
   return listing;
 }
 
-std::vector<RunReport> ReportRuns(TrialStore& store, const std::vector<std::string>& names) {
+std::vector<RunReport> ReportRuns(TrialStoreReader& store, const std::vector<std::string>& names) {
   const std::vector<RunRecord> runs = store.ListRuns();
   // A name given twice is reported once, at its first place.
   std::vector<std::string> wanted;
@@ -196,7 +196,7 @@ std::vector<RunReport> ReportRuns(TrialStore& store, const std::vector<std::stri
   return reports;
 }
 
-std::vector<RunListing> ListRuns(TrialStore& store) {
+std::vector<RunListing> ListRuns(TrialStoreReader& store) {
   std::vector<RunListing> listings;
   for (const RunReport& report : ReportRuns(store, {})) {
     listings.push_back(MakeRunListing(report));

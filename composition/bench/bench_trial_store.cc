@@ -11,6 +11,7 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <string>
 #include <vector>
 
@@ -20,12 +21,13 @@
 #include "boptgmm/adapters/sqlite/sqlite_trial_store.h"
 #include "boptgmm/domain/errors.h"
 #include "boptgmm/domain/gmm.h"
+#include "boptgmm/infrastructure/clocks.h"
 
 namespace boptgmm::bench {
 namespace {
 
 namespace fs = std::filesystem;
-using Clock = std::chrono::steady_clock;
+using Stopwatch = std::chrono::steady_clock;
 
 struct Arguments {
   int episodes = 300;
@@ -57,7 +59,9 @@ Figures Time(const fs::path& path, SqliteTrialStoreOptions::Synchronous synchron
              const Arguments& args, bool with_positions) {
   std::error_code ignored;
   for (const char* suffix : {"", "-wal", "-shm"}) fs::remove(path.string() + suffix, ignored);
-  const auto store = OpenSqliteTrialStore({.path = path, .synchronous = synchronous});
+  const SystemClock clock;
+  const auto store =
+      OpenSqliteTrialStore({.path = path, .synchronous = synchronous, .clock = &clock});
   store->CreateRun(RunDefinition{.name = "bench",
                                  .seed = 1,
                                  .kind = "bopt",
@@ -70,7 +74,7 @@ Figures Time(const fs::path& path, SqliteTrialStoreOptions::Synchronous synchron
                                        .status = TrialStatus::kPending,
                                        .episodes = args.episodes,
                                        .successes = 0,
-                                       .cost = 0.0,
+                                       .cost = std::numeric_limits<double>::quiet_NaN(),
                                        .message = ""});
   const Eigen::MatrixXd positions =
       with_positions ? Eigen::MatrixXd::Constant(args.rows, 3, 0.125) : Eigen::MatrixXd();
@@ -81,15 +85,15 @@ Figures Time(const fs::path& path, SqliteTrialStoreOptions::Synchronous synchron
                                 .owner = 0,
                                 .index = i,
                                 .seed = 1000u + static_cast<std::uint64_t>(i),
-                                .reason = "success",
+                                .reason = EpisodeStatus::kSuccess,
                                 .steps = 200,
                                 .final_progress = 0.5,
                                 .duration_seconds = 10.0,
                                 .message = "",
                                 .positions = positions};
-    const auto start = Clock::now();
+    const auto start = Stopwatch::now();
     store->AddEpisode("bench", episode);
-    ms.push_back(std::chrono::duration<double, std::milli>(Clock::now() - start).count());
+    ms.push_back(std::chrono::duration<double, std::milli>(Stopwatch::now() - start).count());
   }
   std::sort(ms.begin(), ms.end());
   double sum = 0.0;

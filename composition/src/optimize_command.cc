@@ -408,11 +408,13 @@ void AddComponents(ComponentGraph& graph, Wiring& w, Plan& plan) {
             [&] { w.signals.reset(); });
   graph.Add("clock", {}, [&] { w.clock = std::make_unique<SystemClock>(); },
             [&] { w.clock.reset(); });
-  graph.Add("trial-store:sqlite", {"logger"},
+  graph.Add("trial-store:sqlite", {"logger", "clock"},
             [&] {
               w.store = OpenSqliteTrialStore({.path = plan.db,
                                               .access = SqliteTrialStoreOptions::Access::kReadWrite,
-                                              .synchronous = plan.synchronous});
+                                              .create = !plan.resume,
+                                              .synchronous = plan.synchronous,
+                                              .clock = w.clock.get()});
               if (plan.resume) {
                 const std::optional<RunRecord> record = w.store->FindRun(plan.run);
                 if (!record) {
@@ -590,8 +592,7 @@ Plan PlanOfStoredRun(const RunRecord& record, const std::string& db) {
 
 StoredPolicy LoadStoredPolicy(const std::string& db, const std::string& run,
                               std::optional<int> evaluation, LogLevel log_level) {
-  const auto store = OpenSqliteTrialStore(
-      {.path = db, .access = SqliteTrialStoreOptions::Access::kReadOnly});
+  const std::unique_ptr<TrialStoreReader> store = OpenSqliteTrialStoreReader(db);
   const std::optional<RunRecord> record = store->FindRun(run);
   if (!record) {
     std::string known;

@@ -81,9 +81,9 @@ po::options_description ReportOptions() {
 
 // Reports never write the database: a read-only connection cannot disturb a
 // run that another process is writing right now.
-std::unique_ptr<TrialStore> OpenForReading(const std::string& path) {
+std::unique_ptr<TrialStoreReader> OpenForReading(const std::string& path) {
   if (path.empty()) throw UsageError("--db: the path is empty");
-  return OpenSqliteTrialStore({.path = path, .access = SqliteTrialStoreOptions::Access::kReadOnly});
+  return OpenSqliteTrialStoreReader(path);
 }
 
 // Writes beside the target, then renames: a reader never sees half a plot.

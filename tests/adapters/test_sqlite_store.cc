@@ -16,6 +16,7 @@
 #include <sys/wait.h>
 #include <unistd.h>
 
+#include <algorithm>
 #include <array>
 #include <chrono>
 #include <cstdio>
@@ -31,7 +32,9 @@
 #include <catch2/catch.hpp>
 
 #include "../../adapters/sqlite/src/schema.h"
+#include "../../adapters/sqlite/src/store_connection.h"
 #include "adapters/temp_dir.h"
+#include "application/fake_trial_store.h"
 #include "boptgmm/adapters/sqlite/sqlite_trial_store.h"
 #include "contracts/trial_store_contract.h"
 
@@ -46,10 +49,13 @@ using testing::TempDir;
 using testing::WriteText;
 using namespace testing::contract;
 
+// The clock of every read-write store here.
+const testing::FakeClock kClock;
+
 std::unique_ptr<TrialStore> Open(const fs::path& path, Access access = Access::kReadWrite,
                                  std::chrono::milliseconds busy = std::chrono::milliseconds(2000)) {
-  return OpenSqliteTrialStore(
-      SqliteTrialStoreOptions{.path = path, .access = access, .busy_timeout = busy});
+  return OpenSqliteTrialStore(SqliteTrialStoreOptions{
+      .path = path, .access = access, .busy_timeout = busy, .clock = &kClock});
 }
 
 // The kind an open throws, or nullopt when it succeeds.
@@ -153,7 +159,9 @@ int OpenCode(const fs::path& path, Access access) {
 
 TEST_CASE("SqliteTrialStore keeps the TrialStore contract", "[adapters][sqlite]") {
   const TempDir dir;
-  testing::CheckTrialStoreContract([&] { return Open(dir / "runs.db"); });
+  testing::CheckTrialStoreContract([&](const Clock& clock) {
+    return OpenSqliteTrialStore({.path = dir / "runs.db", .clock = &clock});
+  });
 }
 
 TEST_CASE("SqliteTrialStore keeps everything across a reopen", "[adapters][sqlite]") {
@@ -316,7 +324,8 @@ TEST_CASE("SqliteTrialStore migrates in one transaction and keeps the data",
                      "INSERT INTO no_such_table VALUES (1)"});
     {
       sqlite::Connection connection(path, SQLITE_OPEN_READWRITE);
-      CHECK_THROWS_AS(sqlite::Migrate(connection, 1, steps), TrialStoreError);
+      CHECK_THROWS_AS(sqlite::Migrate(connection, 1, steps, "2026-12-14T09:00:00Z"),
+                      TrialStoreError);
     }
     {
       RawDb raw(path);
@@ -326,13 +335,14 @@ TEST_CASE("SqliteTrialStore migrates in one transaction and keeps the data",
     steps.back() = {"add a note column", "ALTER TABLE runs ADD COLUMN note TEXT NOT NULL DEFAULT ''"};
     {
       sqlite::Connection connection(path, SQLITE_OPEN_READWRITE);
-      sqlite::Migrate(connection, 1, steps);
+      sqlite::Migrate(connection, 1, steps, "2026-12-14T09:00:00Z");
     }
     RawDb raw(path);
     CHECK(raw.Int("PRAGMA user_version") == 2);
     CHECK(raw.Int("SELECT count(*) FROM schema_version") == 2);
     CHECK(raw.Int("SELECT count(*) FROM schema_version WHERE version = 2 AND "
-                  "description = 'add a note column'") == 1);
+                  "description = 'add a note column' AND "
+                  "applied_utc = '2026-12-14T09:00:00Z'") == 1);
     CHECK(raw.Int("SELECT count(*) FROM episodes") == 4);
     CHECK(raw.Int("SELECT count(*) FROM pragma_table_info('runs') WHERE name = 'note'") == 1);
     // This build reads schema 1 only.
@@ -630,15 +640,349 @@ TEST_CASE("SqliteTrialStore lock handle may outlive its store", "[adapters][sqli
   CHECK(raw.Int("SELECT count(*) FROM run_holders") == 0);
 }
 
-TEST_CASE("SqliteTrialStore uses WAL and the requested synchronous mode", "[adapters][sqlite]") {
+std::string TextPragma(sqlite::Connection& db, const char* sql) {
+  sqlite::Statement statement(db, sql);
+  REQUIRE(statement.Step(sql));
+  return statement.Text(0);
+}
+
+TEST_CASE("SqliteTrialStore opens with the durability and isolation settings the docs promise",
+          "[adapters][sqlite]") {
   const TempDir dir;
   const fs::path path = dir / "runs.db";
-  const auto store = OpenSqliteTrialStore(
-      {.path = path, .synchronous = SqliteTrialStoreOptions::Synchronous::kNormal});
+  // Defaults only: what `optimize` gets unless asked otherwise.
+  const auto store = OpenSqliteTrialStore({.path = path, .clock = &kClock});
   store->CreateRun(MakeRun("run"));
+  sqlite::Connection& db = sqlite::StoreConnection(*store);
+  CHECK(TextPragma(db, "PRAGMA journal_mode") == "wal");
+  CHECK(db.QueryInt("PRAGMA synchronous", "") == 2);  // FULL: a commit survives a power cut
+  CHECK(db.QueryInt("PRAGMA busy_timeout", "") == 5000);
+  CHECK(db.QueryInt("PRAGMA foreign_keys", "") == 1);
+  CHECK(db.QueryInt("PRAGMA query_only", "") == 0);
+  CHECK(TextPragma(db, "PRAGMA locking_mode") == "normal");  // other processes may read
+  int no_checkpoint_on_close = -1;
+  sqlite3_db_config(db.handle(), SQLITE_DBCONFIG_NO_CKPT_ON_CLOSE, -1, &no_checkpoint_on_close);
+  CHECK(no_checkpoint_on_close == 0);  // a clean close folds the WAL back
+  CHECK(sqlite3_get_autocommit(db.handle()) == 1);  // no transaction left open
+
+  // WAL is a property of the file: bytes 18 and 19 of the header are 2.
+  const std::string header = ReadText(path).substr(0, 100);
+  CHECK(header[18] == 2);
+  CHECK(header[19] == 2);
+
+  const auto normal = OpenSqliteTrialStore(
+      {.path = path, .synchronous = SqliteTrialStoreOptions::Synchronous::kNormal, .clock = &kClock});
+  CHECK(sqlite::StoreConnection(*normal).QueryInt("PRAGMA synchronous", "") == 1);
+  CHECK(sqlite::StoreConnection(*normal).QueryInt("PRAGMA foreign_keys", "") == 1);
+
+  const auto reader = OpenSqliteTrialStoreReader(path);
+  sqlite::Connection& read = sqlite::StoreConnection(*reader);
+  CHECK(read.QueryInt("PRAGMA query_only", "") == 1);
+  CHECK(sqlite3_db_readonly(read.handle(), "main") == 1);
+  CHECK(read.QueryInt("PRAGMA busy_timeout", "") == 5000);
+  CHECK(reader->ListRuns().size() == 1);
+  CHECK(sqlite3_get_autocommit(read.handle()) == 1);
+}
+
+TEST_CASE("SqliteTrialStore commits every write before it returns, refused ones rolled back",
+          "[adapters][sqlite]") {
+  const TempDir dir;
+  const fs::path path = dir / "runs.db";
+  const auto store = Open(path);
+  sqlite::Connection& db = sqlite::StoreConnection(*store);
+  RawDb other(path);
+  const auto rows = [&] {
+    return other.Int("SELECT (SELECT count(*) FROM runs) + (SELECT count(*) FROM trials) + "
+                     "(SELECT count(*) FROM evaluations) + (SELECT count(*) FROM episodes) + "
+                     "(SELECT count(*) FROM trials WHERE status = 'complete') + "
+                     "(SELECT count(*) FROM evaluations WHERE status = 'complete') + "
+                     "(SELECT count(*) FROM runs WHERE status = 'finished')");
+  };
+  const std::vector<std::function<void()>> writes = {
+      [&] { store->CreateRun(MakeRun("run")); },
+      [&] { store->AddTrial("run", MakeTrial(0, Vector({0.5}), 1)); },
+      [&] { store->AddEpisode("run", MakeEpisode(EpisodeSet::kTraining, 0, 0, 1)); },
+      [&] { store->CompleteTrial("run", 0, 1, 0.0); },
+      [&] { store->AddEvaluation("run", MakeEvaluation(0, 1)); },
+      [&] { store->CompleteEvaluation("run", 0, 1); },
+      [&] { store->SetRunStatus("run", RunStatus::kFinished, 1.0, ""); },
+  };
+  for (std::size_t i = 0; i < writes.size(); ++i) {
+    INFO("write " << i);
+    writes[i]();
+    // Another connection sees it at once: committed, not merely written.
+    CHECK(rows() == static_cast<std::int64_t>(i + 1));
+    CHECK(sqlite3_get_autocommit(db.handle()) == 1);
+  }
+  RequireStoreError(*store, Kind::kExists, "run",
+                    [&] { store->AddTrial("run", MakeTrial(0, Vector({0.5}), 1)); });
+  CHECK(sqlite3_get_autocommit(db.handle()) == 1);
+  CHECK_THROWS_AS(store->CompleteTrial("run", 0, 1, 0.0), InvalidArgument);  // not pending
+  CHECK(sqlite3_get_autocommit(db.handle()) == 1);
+  CHECK(rows() == static_cast<std::int64_t>(writes.size()));
+}
+
+TEST_CASE("SqliteTrialStore refuses a database cut short or padded by a few bytes, unchanged",
+          "[adapters][sqlite]") {
+  const TempDir dir;
+  const fs::path path = dir / "runs.db";
+  FillDatabase(path, 40);
+  const std::string whole = ReadText(path);
+  REQUIRE(whole.size() % 4096 == 0);
+  for (const int change : {-1, -2, -3, -4, -5, -6, -7, -8, -64, 1, 8}) {
+    INFO("size change " << change << " bytes");
+    const std::string damaged =
+        change < 0 ? whole.substr(0, whole.size() - static_cast<std::size_t>(-change))
+                   : whole + std::string(static_cast<std::size_t>(change), '\0');
+    WriteText(path, damaged);
+    for (const Access access : {Access::kReadWrite, Access::kReadOnly}) {
+      std::string message;
+      CHECK(OpenFailure(path, access, &message) == Kind::kCorrupt);
+      CHECK(message.find(path.string()) != std::string::npos);
+      CHECK(message.find("not a whole number of its 4096-byte pages") != std::string::npos);
+      CHECK(ReadText(path) == damaged);
+    }
+    CHECK(dir.Entries() == std::vector<std::string>{"runs.db"});
+  }
+  WriteText(path, whole);
+  CHECK(Open(path, Access::kReadOnly)->LoadHistory("run").episodes.size() == 41);
+}
+
+TEST_CASE("SqliteTrialStore opens a database whose WAL still holds data", "[adapters][sqlite]") {
+  const TempDir dir;
+  const fs::path path = dir / "runs.db";
+  FillDatabase(path, 2);
+  // A writer that dies without closing leaves its commits in runs.db-wal.
+  const pid_t child = ::fork();
+  REQUIRE(child >= 0);
+  if (child == 0) {
+    try {
+      auto* store = Open(path).release();  // never closed: no checkpoint
+      store->AddTrial("run", MakeTrial(1, Vector({0.25}), 40));
+      for (int i = 0; i < 40; ++i) {
+        store->AddEpisode("run", MakeEpisode(EpisodeSet::kTraining, 1, i, 50 + i));
+      }
+    } catch (...) {
+      ::_exit(1);
+    }
+    ::_exit(0);
+  }
+  int status = 0;
+  REQUIRE(::waitpid(child, &status, 0) == child);
+  REQUIRE(WIFEXITED(status));
+  REQUIRE(WEXITSTATUS(status) == 0);
+  REQUIRE(fs::file_size(path.string() + "-wal") > 40 * 4096);
+  CHECK(fs::file_size(path) % 4096 == 0);
+  CHECK(Open(path, Access::kReadOnly)->LoadHistory("run").episodes.size() == 43);
+  const auto store = Open(path);
+  CHECK(store->LoadHistory("run").trials.size() == 2);
+  // And beside another open writer.
+  const auto second = Open(path);
+  CHECK(second->LoadHistory("run").episodes.size() == 43);
+}
+
+TEST_CASE("SqliteTrialStore with create = false (resume) refuses what holds no runs, unchanged",
+          "[adapters][sqlite]") {
+  const TempDir dir;
+  const fs::path path = dir / "runs.db";
+  const auto open_existing = [&](std::string* message) -> std::optional<Kind> {
+    try {
+      OpenSqliteTrialStore({.path = path, .create = false, .clock = &kClock});
+      return std::nullopt;
+    } catch (const TrialStoreError& e) {
+      *message = e.what();
+      return e.kind();
+    }
+  };
+  std::string message;
+  SECTION("a missing file") {
+    CHECK(open_existing(&message) == Kind::kNotFound);
+    CHECK(message.find("no such file") != std::string::npos);
+    CHECK(dir.Entries().empty());
+  }
+  SECTION("an empty (0-byte) file") {
+    WriteText(path, "");
+    CHECK(open_existing(&message) == Kind::kNotFound);
+    CHECK(message.find("empty (0 bytes)") != std::string::npos);
+    CHECK(fs::file_size(path) == 0);
+    CHECK(dir.Entries() == std::vector<std::string>{"runs.db"});
+    // A read-write open that may create treats it as a new database, on purpose.
+    Open(path)->CreateRun(MakeRun("run"));
+    CHECK(open_existing(&message) == std::nullopt);
+  }
+  SECTION("an SQLite file without bopt-gmm's tables") {
+    {
+      RawDb raw(path);
+      raw.Exec("CREATE TABLE t (x); DROP TABLE t");
+    }
+    const std::string bytes = ReadText(path);
+    CHECK(open_existing(&message) == Kind::kNotFound);
+    CHECK(message.find("without bopt-gmm's tables") != std::string::npos);
+    CHECK(ReadText(path) == bytes);
+    CHECK(dir.Entries() == std::vector<std::string>{"runs.db"});
+  }
+  if (!message.empty()) {
+    INFO(message);
+    CHECK(message.find(path.string()) != std::string::npos);
+    CHECK(message.find("nothing was changed") != std::string::npos);
+  }
+}
+
+TEST_CASE("SqliteTrialStore fails fast with kBusy naming an externally held write lock",
+          "[adapters][sqlite]") {
+  const TempDir dir;
+  const fs::path path = dir / "runs.db";
+  const auto store = Open(path, Access::kReadWrite, std::chrono::milliseconds(100));
+  store->CreateRun(MakeRun("run"));
+  auto lock = store->LockRun("run");
+  RawDb shell(path);  // as `sqlite3 runs.db` after BEGIN IMMEDIATE
+  shell.Exec("BEGIN IMMEDIATE");
+  const auto busy_message = [&](const std::function<void()>& call) {
+    try {
+      call();
+    } catch (const TrialStoreError& e) {
+      CHECK(e.kind() == Kind::kBusy);
+      return std::string(e.what());
+    }
+    FAIL("no exception");
+    return std::string();
+  };
+  const std::string first =
+      busy_message([&] { store->AddTrial("run", MakeTrial(0, Vector({0.5}))); });
+  INFO(first);
+  CHECK(first.find("storing run 'run' trial 0") != std::string::npos);
+  CHECK(first.find("another connection holds the database's write lock") != std::string::npos);
+  CHECK(first.find("held for more than the 100 ms this store waits") != std::string::npos);
+  CHECK(first.find("sqlite3 shell") != std::string::npos);
+  // On the way out (status, lock release) the store does not wait again.
+  const std::string second =
+      busy_message([&] { store->SetRunStatus("run", RunStatus::kInterrupted, 1.0, "busy"); });
+  INFO(second);
+  CHECK(second.find("setting the status of run 'run'") != std::string::npos);
+  CHECK(second.find("still held (this store gave up waiting for it earlier)") !=
+        std::string::npos);
+  lock.reset();  // its holder row stays behind (a description only); the kernel lock goes
+  CHECK_FALSE(store->IsRunLocked("run"));
+  // Opening for writing while the lock is held says the same.
+  std::string message;
+  CHECK(OpenFailure(path, Access::kReadWrite, &message) == Kind::kBusy);
+  CHECK(message.find("another connection holds the database's write lock") != std::string::npos);
+  shell.Exec("ROLLBACK");
+  // Once it is released, writes go through, and the next wait is a full one again.
+  store->AddTrial("run", MakeTrial(0, Vector({0.5})));
+  shell.Exec("BEGIN IMMEDIATE");
+  CHECK(busy_message([&] { store->AddTrial("run", MakeTrial(1, Vector({0.5}))); })
+            .find("held for more than the 100 ms") != std::string::npos);
+  shell.Exec("ROLLBACK");
+  CHECK(store->LoadHistory("run").trials.size() == 1);
+}
+
+TEST_CASE("SqliteTrialStore read-only open beside a WAL in a directory it cannot write "
+          "names the directory", "[adapters][sqlite]") {
+  const TempDir dir;
+  const fs::path sub = dir / "data";
+  fs::create_directory(sub);
+  const fs::path path = sub / "runs.db";
+  FillDatabase(path, 2);
+  // A writer that died left its commits in runs.db-wal; SQLite's -shm index
+  // is gone (e.g. the files were copied without it).
+  const pid_t child = ::fork();
+  REQUIRE(child >= 0);
+  if (child == 0) {
+    try {
+      auto* store = Open(path).release();
+      store->AddTrial("run", MakeTrial(1, Vector({0.25}), 1));
+    } catch (...) {
+      ::_exit(1);
+    }
+    ::_exit(0);
+  }
+  int status = 0;
+  REQUIRE(::waitpid(child, &status, 0) == child);
+  REQUIRE(WIFEXITED(status));
+  REQUIRE(WEXITSTATUS(status) == 0);
+  REQUIRE(fs::file_size(path.string() + "-wal") > 0);
+  fs::remove(path.string() + "-shm");
+  const std::string bytes = ReadText(path);
+  fs::permissions(dir.path(), fs::perms::all);
+  fs::permissions(path, fs::perms::all);
+  fs::permissions(path.string() + "-wal", fs::perms::all);
+  fs::permissions(sub, fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
+                           fs::perms::group_exec | fs::perms::others_read |
+                           fs::perms::others_exec);
+  const std::optional<int> code = InUnprivilegedChild([&] {
+    try {
+      OpenSqliteTrialStoreReader(path);
+      return 1;
+    } catch (const TrialStoreError& e) {
+      const std::string message = e.what();
+      std::fprintf(stderr, "%s\n", message.c_str());
+      if (e.kind() != Kind::kReadOnly) return 10 + static_cast<int>(e.kind());
+      if (message.find("its directory " + sub.string() + " is not writable") == std::string::npos) {
+        return 4;
+      }
+      return message.find("runs.db-wal exists") == std::string::npos ? 5 : 0;
+    }
+  });
+  fs::permissions(sub, fs::perms::all);
+  if (!code) {
+    WARN("cannot drop root privileges here; skipped");
+    return;
+  }
+  CHECK(*code == 0);
+  CHECK(ReadText(path) == bytes);
+}
+
+TEST_CASE("SqliteTrialStore needs a clock to write and never reads the system time",
+          "[adapters][sqlite]") {
+  const TempDir dir;
+  const fs::path path = dir / "runs.db";
+  CHECK_THROWS_AS(OpenSqliteTrialStore({.path = path}), InvalidArgument);
+  CHECK_FALSE(fs::exists(path));
+  testing::FakeClock clock;
+  clock.utc = "2030-06-07T08:09:10Z";
+  const auto store = OpenSqliteTrialStore({.path = path, .clock = &clock});
+  store->CreateRun(MakeRun("run"));
+  const auto lock = store->LockRun("run");
+  store->SetRunStatus("run", RunStatus::kInterrupted, 2.0, "");
   RawDb raw(path);
-  CHECK(raw.Int("SELECT count(*) FROM pragma_journal_mode WHERE journal_mode = 'wal'") == 1);
-  CHECK(fs::exists(path.string() + "-wal"));
+  CHECK(raw.Int("SELECT count(*) FROM schema_version WHERE applied_utc = '2030-06-07T08:09:10Z'") ==
+        1);
+  CHECK(raw.Int("SELECT count(*) FROM run_holders WHERE since_utc = '2030-06-07T08:09:10Z'") == 1);
+  CHECK(raw.Int("SELECT count(*) FROM runs WHERE updated_utc = '2030-06-07T08:09:10Z'") == 1);
+  // Readers need none.
+  CHECK(OpenSqliteTrialStoreReader(path)->FindRun("run")->updated_utc == "2030-06-07T08:09:10Z");
+}
+
+TEST_CASE("SqliteTrialStore stores episode reasons as the same text as before",
+          "[adapters][sqlite]") {
+  // Files written before the reason became an enum hold these words; they
+  // must read back, and new files must hold the same words.
+  const TempDir dir;
+  const fs::path path = dir / "runs.db";
+  const auto store = Open(path);
+  store->CreateRun(MakeRun("run"));
+  store->AddTrial("run", MakeTrial(0, Vector({0.5}), 4));
+  const EpisodeStatus reasons[] = {EpisodeStatus::kSuccess, EpisodeStatus::kHorizon,
+                                   EpisodeStatus::kLeftWorkspace, EpisodeStatus::kSimulationError};
+  for (int i = 0; i < 4; ++i) {
+    EpisodeRecord episode = MakeEpisode(EpisodeSet::kTraining, 0, i, 1);
+    episode.reason = reasons[i];
+    store->AddEpisode("run", episode);
+  }
+  RawDb raw(path);
+  CHECK(raw.Int("SELECT count(*) FROM episodes WHERE (idx = 0 AND reason = 'success') OR "
+                "(idx = 1 AND reason = 'horizon') OR (idx = 2 AND reason = 'left_workspace') OR "
+                "(idx = 3 AND reason = 'simulation_error')") == 4);
+  raw.Exec("UPDATE episodes SET reason = 'running' WHERE idx = 3");
+  try {
+    store->LoadHistory("run");
+    FAIL("no exception");
+  } catch (const TrialStoreError& e) {
+    CHECK(e.kind() == Kind::kCorrupt);
+    CHECK(std::string(e.what()).find("training 0 episode 3: unknown episode end reason 'running'") !=
+          std::string::npos);
+  }
 }
 
 }  // namespace

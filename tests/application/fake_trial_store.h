@@ -3,8 +3,8 @@
 // and as the reference implementation in the TrialStore contract suite
 // (tests/contracts/trial_store_contract.h).
 
-#include <algorithm>
-#include <cmath>
+#include <atomic>
+#include <chrono>
 #include <map>
 #include <memory>
 #include <optional>
@@ -14,10 +14,26 @@
 #include <utility>
 #include <vector>
 
+#include "boptgmm/application/ports/run_events.h"
 #include "boptgmm/application/ports/trial_store.h"
-#include "boptgmm/domain/errors.h"
 
 namespace boptgmm::testing {
+
+/// A Clock that shows a set time: `utc` as the wall time, and a monotonic
+/// time that advances 1 ms per call. Thread-safe for reads; set `utc` before
+/// sharing it.
+class FakeClock final : public Clock {
+ public:
+  FakeClock() = default;
+  std::string utc = "2026-12-14T08:00:00Z";
+
+ private:
+  std::chrono::duration<double> DoMonotonic() const override {
+    return std::chrono::duration<double>(static_cast<double>(ticks_.fetch_add(1)) * 1e-3);
+  }
+  std::string DoUtcTimestamp() const override { return utc; }
+  mutable std::atomic<long> ticks_{0};
+};
 
 /// Keeps runs in memory. Matches the SQLite store's behaviour through the
 /// port, plus knobs for tests:
@@ -26,15 +42,25 @@ namespace boptgmm::testing {
 ///    throws TrialStoreError of that kind and changes nothing; then it resets.
 ///  - foreign_locks: runs held by "another process" (LockRun throws kLocked,
 ///    IsRunLocked is true), to test what a second writer sees.
-///  - now_utc: the time SetRunStatus records as updated_utc (no clock here).
+///  - clock: the FakeClock whose `utc` SetRunStatus records as updated_utc
+///    (unless the store was given another Clock).
+/// The port (TrialStore's public methods) checks every argument; this class
+/// checks nothing itself.
 class InMemoryTrialStore final : public TrialStore {
  public:
   explicit InMemoryTrialStore(std::string name = "in-memory trial store")
       : name_(std::move(name)), locks_(std::make_shared<std::set<std::string>>()) {}
+  /// A store that takes its times from `time_source` (which must outlive it)
+  /// instead of its own `clock`.
+  InMemoryTrialStore(std::string name, const Clock& time_source)
+      : name_(std::move(name)),
+        locks_(std::make_shared<std::set<std::string>>()),
+        time_source_(&time_source) {}
 
   std::optional<TrialStoreError::Kind> fail_next_write;
   std::set<std::string> foreign_locks;
-  std::string now_utc = "2026-12-14T08:00:00Z";
+  /// The store's own clock, used unless one was given at construction.
+  FakeClock clock;
 
   /// Mutating calls made, failed ones included.
   int mutating_calls() const { return mutating_calls_; }
@@ -98,22 +124,7 @@ class InMemoryTrialStore final : public TrialStore {
          "no run named '" + name + "'; list the runs to see which exist");
   }
 
-  static void CheckCounts(const std::string& what, int episodes, int successes) {
-    if (episodes < 0 || successes < 0 || successes > episodes) {
-      throw InvalidArgument(what + ": successes " + std::to_string(successes) +
-                            " must lie in [0, episodes " + std::to_string(episodes) + "]");
-    }
-  }
-
   void DoCreateRun(const RunDefinition& run) override {
-    // TrialStore::CreateRun checked the name, the configuration and the policy.
-    std::set<std::string> keys;
-    for (const auto& entry : run.configuration) {
-      if (!keys.insert(entry.first).second) {
-        throw InvalidArgument("run '" + run.name + "' configuration repeats key '" +
-                              entry.first + "'");
-      }
-    }
     BeginWrite();
     if (FindState(run.name) != nullptr) {
       Fail(TrialStoreError::Kind::kExists,
@@ -156,26 +167,16 @@ class InMemoryTrialStore final : public TrialStore {
 
   void DoSetRunStatus(const std::string& name, RunStatus status, double wall_seconds,
                       const std::string& message) override {
-    if (!std::isfinite(wall_seconds) || wall_seconds < 0.0) {
-      throw InvalidArgument("run '" + name + "': wall_seconds " + std::to_string(wall_seconds) +
-                            " must be finite and >= 0");
-    }
     BeginWrite();
     RunRecord& record = State(name).record;
     record.status = status;
     record.wall_seconds = wall_seconds;
     record.status_message = message;
-    record.updated_utc = now_utc;
+    record.updated_utc = (time_source_ != nullptr ? *time_source_ : clock).UtcTimestamp();
     ++committed_writes_;
   }
 
   void DoAddTrial(const std::string& run, const TrialRecord& trial) override {
-    if (trial.number < 0) {
-      throw InvalidArgument("run '" + run + "': trial number " + std::to_string(trial.number) +
-                            " is negative");
-    }
-    CheckCounts("run '" + run + "' trial " + std::to_string(trial.number), trial.episodes,
-                trial.successes);
     BeginWrite();
     RunState& state = State(run);
     if (state.trials.count(trial.number) != 0) {
@@ -189,7 +190,6 @@ class InMemoryTrialStore final : public TrialStore {
 
   void DoCompleteTrial(const std::string& run, int number, int successes,
                        double cost) override {
-    // TrialStore::CompleteTrial checked that successes >= 0 and the cost is finite.
     BeginWrite();
     RunState& state = State(run);
     const auto it = state.trials.find(number);
@@ -198,11 +198,7 @@ class InMemoryTrialStore final : public TrialStore {
            "run '" + run + "' has no trial " + std::to_string(number) + " to complete");
     }
     TrialRecord& trial = it->second;
-    CheckCounts("run '" + run + "' trial " + std::to_string(number), trial.episodes, successes);
-    if (trial.status != TrialStatus::kPending) {
-      throw InvalidArgument("run '" + run + "' trial " + std::to_string(number) + " is " +
-                            std::string(ToString(trial.status)) + ", not pending");
-    }
+    CheckTrialCompletable(run, number, successes, trial.status, trial.episodes);
     trial.status = TrialStatus::kComplete;
     trial.successes = successes;
     trial.cost = cost;
@@ -211,12 +207,6 @@ class InMemoryTrialStore final : public TrialStore {
 
   void DoAddEvaluation(const std::string& run, const EvaluationRecord& evaluation) override {
     const std::string what = "run '" + run + "' evaluation " + std::to_string(evaluation.number);
-    if (evaluation.number < 0 || evaluation.trial < -1 || evaluation.training_episodes < 0) {
-      throw InvalidArgument(what + ": number, trial (" + std::to_string(evaluation.trial) +
-                            ") or training_episodes (" +
-                            std::to_string(evaluation.training_episodes) + ") out of range");
-    }
-    CheckCounts(what, evaluation.episodes, evaluation.successes);
     BeginWrite();
     RunState& state = State(run);
     if (state.evaluations.count(evaluation.number) != 0) {
@@ -229,9 +219,6 @@ class InMemoryTrialStore final : public TrialStore {
 
   void DoCompleteEvaluation(const std::string& run, int number, int successes) override {
     const std::string what = "run '" + run + "' evaluation " + std::to_string(number);
-    if (successes < 0) {
-      throw InvalidArgument(what + ": successes " + std::to_string(successes) + " is negative");
-    }
     BeginWrite();
     RunState& state = State(run);
     const auto it = state.evaluations.find(number);
@@ -239,10 +226,7 @@ class InMemoryTrialStore final : public TrialStore {
       Fail(TrialStoreError::Kind::kNotFound, what + " is not stored");
     }
     EvaluationRecord& evaluation = it->second;
-    CheckCounts(what, evaluation.episodes, successes);
-    if (evaluation.status != EvaluationStatus::kPending) {
-      throw InvalidArgument(what + " is complete already");
-    }
+    CheckEvaluationCompletable(run, number, successes, evaluation.status, evaluation.episodes);
     evaluation.status = EvaluationStatus::kComplete;
     evaluation.successes = successes;
     ++committed_writes_;
@@ -254,10 +238,6 @@ class InMemoryTrialStore final : public TrialStore {
         std::to_string(episode.owner);
     const std::string what =
         "run '" + run + "' " + owner_name + " episode " + std::to_string(episode.index);
-    if (episode.index < 0 || episode.steps < 0) {
-      throw InvalidArgument(what + ": index and steps (" + std::to_string(episode.steps) +
-                            ") must be >= 0");
-    }
     BeginWrite();
     RunState& state = State(run);
     int planned = 0;
@@ -275,10 +255,7 @@ class InMemoryTrialStore final : public TrialStore {
       }
       planned = it->second.episodes;
     }
-    if (episode.index >= planned) {
-      throw InvalidArgument(what + ": index must be below the " + std::to_string(planned) +
-                            " episodes planned");
-    }
+    CheckEpisodeFitsOwner(run, episode, planned);
     const EpisodeKey key{static_cast<int>(episode.set), episode.owner, episode.index};
     if (state.episodes.count(key) != 0) {
       Fail(TrialStoreError::Kind::kExists, what + " is stored already; it must not be repeated");
@@ -302,6 +279,7 @@ class InMemoryTrialStore final : public TrialStore {
   std::string name_;
   std::vector<RunState> runs_;  // in creation order
   std::shared_ptr<std::set<std::string>> locks_;
+  const Clock* time_source_ = nullptr;
   int mutating_calls_ = 0;
   int committed_writes_ = 0;
 };

@@ -61,7 +61,7 @@ void AddTrials(RunHistory* history, int count, int successes_each) {
       episode.set = EpisodeSet::kTraining;
       episode.owner = trial.number;
       episode.index = i;
-      episode.reason = i < successes_each ? "success" : "horizon";
+      episode.reason = i < successes_each ? EpisodeStatus::kSuccess : EpisodeStatus::kHorizon;
       history->episodes.push_back(episode);
     }
   }
@@ -77,6 +77,7 @@ void StoreHistory(TrialStore& store, const RunHistory& history) {
     if (trial.status == TrialStatus::kComplete) {
       asked.status = TrialStatus::kPending;
       asked.successes = 0;
+      asked.cost = std::numeric_limits<double>::quiet_NaN();
     }
     store.AddTrial(name, asked);
   }

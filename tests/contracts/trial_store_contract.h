@@ -4,12 +4,17 @@
 //
 // Use inside a TEST_CASE:
 //   TEST_CASE("InMemoryTrialStore keeps the TrialStore contract", "[application][trial_store]") {
-//     CheckTrialStoreContract([] { return std::make_unique<InMemoryTrialStore>(); });
+//     CheckTrialStoreContract([](const Clock& clock) {
+//       return std::make_unique<InMemoryTrialStore>("store", clock);
+//     });
 //   }
 // Each case is a SECTION, so Catch2 reruns the TEST_CASE body once per case and
-// the factory must give a fresh, empty store each time it is called in a new run.
+// the factory must give a fresh, empty store each time it is called in a new run,
+// taking its times from `clock` (which outlives the store).
 
 #include <bit>
+#include <chrono>
+#include <initializer_list>
 #include <cmath>
 #include <cstdint>
 #include <functional>
@@ -22,14 +27,15 @@
 #include <Eigen/Core>
 #include <catch2/catch.hpp>
 
+#include "boptgmm/application/ports/run_events.h"
 #include "boptgmm/application/ports/trial_store.h"
 #include "boptgmm/domain/errors.h"
 #include "boptgmm/domain/gmm.h"
 
 namespace boptgmm::testing {
 
-/// Makes a fresh, empty store.
-using TrialStoreFactory = std::function<std::unique_ptr<TrialStore>()>;
+/// Makes a fresh, empty store whose timestamps come from `clock`.
+using TrialStoreFactory = std::function<std::unique_ptr<TrialStore>(const Clock& clock)>;
 
 namespace contract {
 
@@ -188,12 +194,60 @@ inline EpisodeRecord MakeEpisode(EpisodeSet set, int owner, int index, std::uint
                        .owner = owner,
                        .index = index,
                        .seed = seed,
-                       .reason = index % 2 == 0 ? "success" : "horizon",
+                       .reason = index % 2 == 0 ? EpisodeStatus::kSuccess : EpisodeStatus::kHorizon,
                        .steps = 100 + index,
                        .final_progress = 1.0 / (3.0 + index),
                        .duration_seconds = 0.1 + 1.0 / 7.0,
                        .message = index % 2 == 0 ? "" : "ran out of time",
                        .positions = index % 2 == 0 ? positions : Eigen::MatrixXd()};
+}
+
+/// The clock the contract gives a store: its wall time is a fixed, unusual
+/// one, so a store that reads the system time instead shows.
+class ContractClock final : public Clock {
+ public:
+  ContractClock() = default;
+  static constexpr const char* kUtc = "2031-02-03T04:05:06Z";
+
+ private:
+  std::chrono::duration<double> DoMonotonic() const override {
+    return std::chrono::duration<double>(0.0);
+  }
+  std::string DoUtcTimestamp() const override { return kUtc; }
+};
+
+/// Runs `call`, requires it to throw InvalidArgument whose message contains
+/// every one of `parts` (the method, the record, the offending value).
+template <typename Call>
+void RequireRefusal(std::initializer_list<std::string> parts, Call&& call) {
+  try {
+    call();
+    FAIL("expected InvalidArgument, nothing thrown");
+  } catch (const InvalidArgument& e) {
+    INFO("message: " << e.what());
+    for (const std::string& part : parts) {
+      INFO("expected part: " << part);
+      CHECK(std::string(e.what()).find(part) != std::string::npos);
+    }
+  }
+}
+
+/// A pending deep evaluation of `episodes` episodes, of the base policy
+/// (trial -1) unless `trial` says otherwise.
+inline EvaluationRecord MakeEvaluation(int number, int episodes = 2, int trial = -1) {
+  EvaluationRecord evaluation;
+  evaluation.number = number;
+  evaluation.trial = trial;
+  evaluation.episodes = episodes;
+  return evaluation;
+}
+
+/// MakeEvaluation(number) changed by `change`.
+template <typename Change>
+EvaluationRecord ChangedEvaluation(int number, Change&& change) {
+  EvaluationRecord evaluation = MakeEvaluation(number);
+  change(evaluation);
+  return evaluation;
 }
 
 /// Runs `call`, requires it to throw TrialStoreError of `kind`, and checks the
@@ -218,7 +272,8 @@ void RequireStoreError(TrialStore& store, TrialStoreError::Kind kind, const std:
 inline void CheckTrialStoreContract(const TrialStoreFactory& make_store) {
   using namespace contract;
   using Kind = TrialStoreError::Kind;
-  const std::unique_ptr<TrialStore> owned = make_store();
+  const ContractClock clock;
+  const std::unique_ptr<TrialStore> owned = make_store(clock);
   REQUIRE(owned != nullptr);
   TrialStore& store = *owned;
   constexpr std::uint64_t kTopSeed = std::numeric_limits<std::uint64_t>::max();
@@ -324,7 +379,7 @@ inline void CheckTrialStoreContract(const TrialStoreFactory& make_store) {
     CHECK_THROWS_AS(store.CompleteTrial("run", 0, 3, 0.0), InvalidArgument);
     CHECK_THROWS_AS(store.CompleteTrial("run", 0, -1, 0.0), InvalidArgument);
     CHECK_THROWS_AS(
-        store.CompleteTrial("run", 0, 1, std::numeric_limits<double>::quiet_NaN()),
+        store.CompleteTrial("run", 0, 1, -std::numeric_limits<double>::infinity()),
         InvalidArgument);
     CHECK_THROWS_AS(
         store.CompleteTrial("run", 0, 1, std::numeric_limits<double>::infinity()),
@@ -487,6 +542,230 @@ inline void CheckTrialStoreContract(const TrialStoreFactory& make_store) {
     CHECK_THROWS_AS(
         store.SetRunStatus("run", RunStatus::kRunning, -1.0, ""), InvalidArgument);
     CHECK(SameRun(*store.FindRun("run"), *run));
+  }
+
+  SECTION("SetRunStatus stamps the store's clock, never the system time") {
+    store.CreateRun(MakeRun("run"));
+    CHECK(store.FindRun("run")->updated_utc == MakeRun("run").created_utc);
+    store.SetRunStatus("run", RunStatus::kInterrupted, 1.0, "");
+    CHECK(store.FindRun("run")->updated_utc == ContractClock::kUtc);
+    CHECK(store.LoadHistory("run").run.updated_utc == ContractClock::kUtc);
+  }
+
+  SECTION("every episode end reason round-trips as the enum") {
+    store.CreateRun(MakeRun("run"));
+    store.AddTrial("run", MakeTrial(0, Vector({0.1}), 4));
+    const EpisodeStatus reasons[] = {EpisodeStatus::kSuccess, EpisodeStatus::kHorizon,
+                                     EpisodeStatus::kLeftWorkspace,
+                                     EpisodeStatus::kSimulationError};
+    for (int i = 0; i < 4; ++i) {
+      EpisodeRecord episode = MakeEpisode(EpisodeSet::kTraining, 0, i, 10 + i);
+      episode.reason = reasons[i];
+      store.AddEpisode("run", episode);
+    }
+    const RunHistory history = store.LoadHistory("run");
+    REQUIRE(history.episodes.size() == 4);
+    for (int i = 0; i < 4; ++i) {
+      CHECK(history.episodes[static_cast<std::size_t>(i)].reason == reasons[i]);
+      CHECK(history.episodes[static_cast<std::size_t>(i)].success() == (i == 0));
+    }
+  }
+
+  SECTION("a trial's cost is NaN until it is complete") {
+    CHECK(std::isnan(TrialRecord{}.cost));
+    store.CreateRun(MakeRun("run"));
+    TrialRecord trial;
+    trial.number = 0;
+    trial.episodes = 2;
+    store.AddTrial("run", trial);
+    CHECK(std::isnan(store.LoadHistory("run").trials[0].cost));
+    store.CompleteTrial("run", 0, 1, 0.5);
+    CHECK(store.LoadHistory("run").trials[0].cost == 0.5);
+    // A trial told as failed (no episode counted) stays NaN when complete,
+    // and so does a rejected update's.
+    trial.number = 1;
+    store.AddTrial("run", trial);
+    store.CompleteTrial("run", 1, 0, std::numeric_limits<double>::quiet_NaN());
+    TrialRecord rejected = MakeTrial(2, Vector({7.0}), 0);
+    rejected.status = TrialStatus::kInvalid;
+    store.AddTrial("run", rejected);
+    const RunHistory history = store.LoadHistory("run");
+    CHECK(history.trials[1].status == TrialStatus::kComplete);
+    CHECK(std::isnan(history.trials[1].cost));
+    CHECK(history.trials[2].status == TrialStatus::kInvalid);
+    CHECK(std::isnan(history.trials[2].cost));
+  }
+
+  SECTION("every method checks its arguments, names the offending value, changes nothing") {
+    store.CreateRun(MakeRun("run"));
+    store.AddTrial("run", MakeTrial(0, Vector({0.5}), 2));
+    store.AddTrial("run", MakeTrial(1, Vector({0.25}), 2));
+    store.CompleteTrial("run", 1, 1, 0.5);
+    store.AddEvaluation("run", MakeEvaluation(0, 2));
+    store.AddEvaluation("run", MakeEvaluation(1, 2, 1));
+    store.CompleteEvaluation("run", 1, 2);
+    store.AddEpisode("run", MakeEpisode(EpisodeSet::kTraining, 0, 0, 1));
+    const RunHistory before = store.LoadHistory("run");
+    const double nan = std::numeric_limits<double>::quiet_NaN();
+    const double inf = std::numeric_limits<double>::infinity();
+
+    for (const std::string& bad : {std::string(), std::string("has space"),
+                                   std::string(65, 'x'), std::string("a/b")}) {
+      INFO("run name '" << bad << "'");
+      const std::string quoted = "'" + bad + "'";
+      RequireRefusal({"TrialStore::FindRun", quoted}, [&] { store.FindRun(bad); });
+      RequireRefusal({"TrialStore::IsRunLocked", quoted}, [&] { store.IsRunLocked(bad); });
+      RequireRefusal({"TrialStore::LoadHistory", quoted}, [&] { store.LoadHistory(bad); });
+      RequireRefusal({"TrialStore::LockRun", quoted}, [&] { store.LockRun(bad); });
+      RequireRefusal({"TrialStore::CreateRun", quoted}, [&] { store.CreateRun(MakeRun(bad)); });
+      RequireRefusal({"TrialStore::SetRunStatus", quoted},
+                     [&] { store.SetRunStatus(bad, RunStatus::kFinished, 1.0, ""); });
+      RequireRefusal({"TrialStore::AddTrial", quoted},
+                     [&] { store.AddTrial(bad, MakeTrial(5, Vector({0.5}))); });
+      RequireRefusal({"TrialStore::CompleteTrial", quoted},
+                     [&] { store.CompleteTrial(bad, 0, 1, 0.5); });
+      RequireRefusal({"TrialStore::AddEvaluation", quoted},
+                     [&] { store.AddEvaluation(bad, MakeEvaluation(5)); });
+      RequireRefusal({"TrialStore::CompleteEvaluation", quoted},
+                     [&] { store.CompleteEvaluation(bad, 0, 1); });
+      RequireRefusal({"TrialStore::AddEpisode", quoted}, [&] {
+        store.AddEpisode(bad, MakeEpisode(EpisodeSet::kTraining, 0, 1, 1));
+      });
+    }
+
+    RunDefinition no_kind = MakeRun("no-kind");
+    no_kind.kind.clear();
+    RequireRefusal({"CreateRun", "'no-kind'", "kind"}, [&] { store.CreateRun(no_kind); });
+    RunDefinition repeated = MakeRun("repeated");
+    repeated.configuration.push_back({"budget", "1"});
+    RequireRefusal({"CreateRun", "repeats key 'budget'"}, [&] { store.CreateRun(repeated); });
+
+    RequireRefusal({"SetRunStatus", "status 7"},
+                   [&] { store.SetRunStatus("run", static_cast<RunStatus>(7), 1.0, ""); });
+    for (const double wall : {-1.0, nan, inf}) {
+      RequireRefusal({"SetRunStatus", "wall_seconds"},
+                     [&] { store.SetRunStatus("run", RunStatus::kFinished, wall, ""); });
+    }
+
+    RequireRefusal({"AddTrial", "trial -1", "number = -1"},
+                   [&] { store.AddTrial("run", MakeTrial(-1, Vector({0.5}))); });
+    RequireRefusal({"AddTrial", "trial 5", "episodes = -3"},
+                   [&] { store.AddTrial("run", MakeTrial(5, Vector({0.5}), -3)); });
+    TrialRecord early = MakeTrial(5, Vector({0.5}));
+    early.successes = 1;
+    RequireRefusal({"AddTrial", "successes = 1"}, [&] { store.AddTrial("run", early); });
+    TrialRecord costed = MakeTrial(5, Vector({0.5}));
+    costed.cost = 0.0;
+    RequireRefusal({"AddTrial", "cost is NaN, not 0"}, [&] { store.AddTrial("run", costed); });
+    TrialRecord invalid = MakeTrial(5, Vector({0.5}));
+    invalid.status = TrialStatus::kInvalid;
+    invalid.cost = inf;
+    RequireRefusal({"AddTrial", "invalid trial's cost", "inf"},
+                   [&] { store.AddTrial("run", invalid); });
+    TrialRecord complete = MakeTrial(5, Vector({0.5}));
+    complete.status = TrialStatus::kComplete;
+    RequireRefusal({"AddTrial", "neither pending nor invalid"},
+                   [&] { store.AddTrial("run", complete); });
+    for (const double entry : {nan, inf, -inf}) {
+      RequireRefusal({"AddTrial", "update(1)", "not finite"},
+                     [&] { store.AddTrial("run", MakeTrial(5, Vector({0.5, entry}))); });
+    }
+
+    RequireRefusal({"CompleteTrial", "trial -2", "number = -2"},
+                   [&] { store.CompleteTrial("run", -2, 0, 0.5); });
+    RequireRefusal({"CompleteTrial", "trial 0", "successes = -1"},
+                   [&] { store.CompleteTrial("run", 0, -1, 0.5); });
+    RequireRefusal({"CompleteTrial", "trial 0", "successes = 3 exceeds its 2 episodes"},
+                   [&] { store.CompleteTrial("run", 0, 3, 0.5); });
+    for (const double cost : {inf, -inf}) {
+      RequireRefusal({"CompleteTrial", "trial 0", "cost = "},
+                     [&] { store.CompleteTrial("run", 0, 1, cost); });
+    }
+    RequireRefusal({"CompleteTrial", "trial 1", "is complete, not pending"},
+                   [&] { store.CompleteTrial("run", 1, 1, 0.5); });
+
+    RequireRefusal({"AddEvaluation", "evaluation -1", "number = -1"},
+                   [&] { store.AddEvaluation("run", MakeEvaluation(-1)); });
+    RequireRefusal({"AddEvaluation", "evaluation 5", "episodes = -1"}, [&] {
+      store.AddEvaluation("run", MakeEvaluation(5, -1));
+    });
+    RequireRefusal({"AddEvaluation", "training_episodes = -4"}, [&] {
+      store.AddEvaluation("run", ChangedEvaluation(5, [](EvaluationRecord& e) { e.training_episodes = -4; }));
+    });
+    RequireRefusal({"AddEvaluation", "trial = -2"},
+                   [&] { store.AddEvaluation("run", MakeEvaluation(5, 2, -2)); });
+    RequireRefusal({"AddEvaluation", "not pending"}, [&] {
+      store.AddEvaluation(
+          "run", ChangedEvaluation(5, [](EvaluationRecord& e) { e.status = EvaluationStatus::kComplete; }));
+    });
+    RequireRefusal({"AddEvaluation", "successes = 2"}, [&] {
+      store.AddEvaluation("run", ChangedEvaluation(5, [](EvaluationRecord& e) { e.successes = 2; }));
+    });
+    RequireRefusal({"AddEvaluation", "update(0)", "not finite"}, [&] {
+      store.AddEvaluation("run", ChangedEvaluation(5, [&](EvaluationRecord& e) { e.update = Vector({nan}); }));
+    });
+
+    RequireRefusal({"CompleteEvaluation", "evaluation -1", "number = -1"},
+                   [&] { store.CompleteEvaluation("run", -1, 0); });
+    RequireRefusal({"CompleteEvaluation", "evaluation 0", "successes = -5"},
+                   [&] { store.CompleteEvaluation("run", 0, -5); });
+    RequireRefusal({"CompleteEvaluation", "evaluation 0", "successes = 3 exceeds its 2"},
+                   [&] { store.CompleteEvaluation("run", 0, 3); });
+    RequireRefusal({"CompleteEvaluation", "evaluation 1", "is complete, not pending"},
+                   [&] { store.CompleteEvaluation("run", 1, 1); });
+
+    const auto episode = [](auto&& change) {
+      EpisodeRecord e = MakeEpisode(EpisodeSet::kTraining, 0, 1, 1);
+      change(e);
+      return e;
+    };
+    RequireRefusal({"AddEpisode", "set 5"}, [&] {
+      store.AddEpisode("run", episode([](EpisodeRecord& e) { e.set = static_cast<EpisodeSet>(5); }));
+    });
+    RequireRefusal({"AddEpisode", "owner = -1"}, [&] {
+      store.AddEpisode("run", episode([](EpisodeRecord& e) { e.owner = -1; }));
+    });
+    RequireRefusal({"AddEpisode", "trial 0 episode -1", "index = -1"}, [&] {
+      store.AddEpisode("run", episode([](EpisodeRecord& e) { e.index = -1; }));
+    });
+    RequireRefusal({"AddEpisode", "trial 0 episode 2", "below the 2 episodes planned"}, [&] {
+      store.AddEpisode("run", episode([](EpisodeRecord& e) { e.index = 2; }));
+    });
+    RequireRefusal({"AddEpisode", "steps = -7"}, [&] {
+      store.AddEpisode("run", episode([](EpisodeRecord& e) { e.steps = -7; }));
+    });
+    for (const int reason : {static_cast<int>(EpisodeStatus::kRunning), 9}) {
+      RequireRefusal({"AddEpisode", "reason " + std::to_string(reason), "not an end reason"}, [&] {
+        store.AddEpisode("run", episode([&](EpisodeRecord& e) {
+          e.reason = static_cast<EpisodeStatus>(reason);
+        }));
+      });
+    }
+    for (const double progress : {nan, inf}) {
+      RequireRefusal({"AddEpisode", "final_progress"}, [&] {
+        store.AddEpisode("run", episode([&](EpisodeRecord& e) { e.final_progress = progress; }));
+      });
+    }
+    for (const double duration : {-0.5, nan, inf}) {
+      RequireRefusal({"AddEpisode", "duration_seconds"}, [&] {
+        store.AddEpisode("run",
+                         episode([&](EpisodeRecord& e) { e.duration_seconds = duration; }));
+      });
+    }
+    RequireRefusal({"AddEpisode", "2 x 2, not N x 3"}, [&] {
+      store.AddEpisode("run", episode([](EpisodeRecord& e) {
+        e.positions = Eigen::MatrixXd::Zero(2, 2);
+      }));
+    });
+    RequireRefusal({"AddEpisode", "positions(1, 2)", "not finite"}, [&] {
+      store.AddEpisode("run", episode([&](EpisodeRecord& e) {
+        e.positions = Eigen::MatrixXd::Zero(2, 3);
+        e.positions(1, 2) = nan;
+      }));
+    });
+
+    CHECK(SameHistory(store.LoadHistory("run"), before));
+    CHECK(store.ListRuns().size() == 1);
   }
 }
 

@@ -10,6 +10,7 @@
 #include <nlohmann/json.hpp>
 
 #include "adapters/temp_dir.h"
+#include "application/fake_trial_store.h"
 #include "boptgmm/adapters/sqlite/sqlite_trial_store.h"
 #include "boptgmm/application/episodes.h"
 #include "boptgmm/application/ports/trial_store.h"
@@ -59,7 +60,7 @@ void StoreTrial(TrialStore& store, const std::string& run, int number,
     episode.owner = number;
     episode.index = i;
     episode.seed = 1000u * static_cast<unsigned>(number) + static_cast<unsigned>(i);
-    episode.reason = i < successes ? "success" : "horizon";
+    episode.reason = i < successes ? EpisodeStatus::kSuccess : EpisodeStatus::kHorizon;
     episode.steps = 100 + i;
     store.AddEpisode(run, episode);
   }
@@ -81,7 +82,8 @@ void StoreEvaluation(TrialStore& store, const std::string& run, int number, int 
 // drawer-a: base 8/20, incumbent 17/20 (85 %) after trial 1 at 20 episodes,
 // finished after 40 episodes. door-b: base 10/20, one trial, its process died.
 void WriteDatabase(const std::filesystem::path& path) {
-  const auto store = OpenSqliteTrialStore({.path = path});
+  const testing::FakeClock clock;
+  const auto store = OpenSqliteTrialStore({.path = path, .clock = &clock});
   store->CreateRun(Definition("drawer-a", "drawer"));
   StoreEvaluation(*store, "drawer-a", 0, -1, 0, 8, Eigen::VectorXd());
   const Eigen::Vector2d first(0.1 + 0.2, -1.0 / 3.0);
@@ -216,7 +218,8 @@ TEST_CASE("a run whose lock a live process holds is listed as running",
           "[integration][report]") {
   TempDir dir;
   WriteDatabase(dir / "runs.db");
-  const auto writer = OpenSqliteTrialStore({.path = dir / "runs.db"});
+  const testing::FakeClock clock;
+  const auto writer = OpenSqliteTrialStore({.path = dir / "runs.db", .clock = &clock});
   const auto lock = writer->LockRun("door-b");
   const Outcome runs = Run(dir, "runs --db runs.db --format json");
   INFO("stderr: " << runs.err);

@@ -3,6 +3,8 @@
 #include <cerrno>
 #include <cmath>
 #include <cstring>
+#include <string>
+#include <thread>
 
 namespace boptgmm::sqlite {
 
@@ -148,6 +150,49 @@ Connection::~Connection() { sqlite3_close(db_); }
 void Connection::SetBusyTimeout(std::chrono::milliseconds timeout) {
   busy_timeout_ = timeout;
   sqlite3_busy_timeout(db_, static_cast<int>(timeout.count()));
+}
+
+void Connection::BeginWrite(const std::string& context) {
+  if (blocked_) sqlite3_busy_timeout(db_, 0);
+  const int rc = sqlite3_exec(db_, "BEGIN IMMEDIATE", nullptr, nullptr, nullptr);
+  if (blocked_) sqlite3_busy_timeout(db_, static_cast<int>(busy_timeout_.count()));
+  if (rc == SQLITE_OK) {
+    blocked_ = false;
+    return;
+  }
+  if ((rc & 0xff) != SQLITE_BUSY) Fail(rc, context);
+  const std::string waited =
+      blocked_ ? "still held (this store gave up waiting for it earlier)"
+               : "held for more than the " + std::to_string(busy_timeout_.count()) +
+                     " ms this store waits";
+  blocked_ = true;
+  ThrowStoreError(TrialStoreError::Kind::kBusy, path_,
+                  context + ": another connection holds the database's write lock, " + waited +
+                      ". bopt-gmm's own writers hold it for milliseconds per commit, so it is "
+                      "most likely another program keeping a transaction open (e.g. an sqlite3 "
+                      "shell after BEGIN); nothing of this call was stored");
+}
+
+void Connection::SwitchToWal() {
+  std::string mode;
+  const auto deadline = std::chrono::steady_clock::now() + busy_timeout_;
+  for (;;) {
+    try {
+      Statement journal(*this, "PRAGMA journal_mode = WAL");
+      if (journal.Step("switching to WAL")) mode = journal.Text(0);
+      break;
+    } catch (const TrialStoreError& e) {
+      if (e.kind() != TrialStoreError::Kind::kBusy || std::chrono::steady_clock::now() >= deadline) {
+        throw;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+  }
+  if (mode != "wal") {
+    ThrowStoreError(TrialStoreError::Kind::kIo, path_,
+                    "SQLite cannot use write-ahead logging here (journal mode '" + mode +
+                        "'); keep the database on a local disk, not a network file system");
+  }
 }
 
 void Connection::Exec(const std::string& sql, const std::string& context) {

@@ -94,11 +94,26 @@ class Connection {
   /// SQLite's own message.
   [[noreturn]] void Fail(int code, const std::string& context) const;
 
+  /// Starts a write transaction (BEGIN IMMEDIATE), waiting up to the busy
+  /// timeout for another connection's write lock, then throwing kBusy with
+  /// the cause. Once a wait has run out, later calls try once without
+  /// waiting until one succeeds: a connection that holds the lock that long
+  /// is not a bopt-gmm writer finishing a commit but a program keeping a
+  /// transaction open, and a process that is failing because of it must
+  /// not wait again for every write on its way out.
+  void BeginWrite(const std::string& context);
+
+  /// Switches the database to WAL (`PRAGMA journal_mode = WAL`), retrying
+  /// within the busy timeout: SQLite answers busy at once (without its busy
+  /// handler) while another process creating the same file reads it.
+  /// @throws TrialStoreError kIo when SQLite cannot use WAL for this file.
+  void SwitchToWal();
+
   /// Runs `body` inside BEGIN IMMEDIATE … COMMIT; rolls back and rethrows
   /// when anything throws, so a failed call leaves the database unchanged.
   template <typename Body>
   void Write(const std::string& context, Body&& body) {
-    Exec("BEGIN IMMEDIATE", context);
+    BeginWrite(context);
     try {
       body();
       Exec("COMMIT", context);
@@ -128,6 +143,8 @@ class Connection {
   std::filesystem::path path_;
   sqlite3* db_ = nullptr;
   std::chrono::milliseconds busy_timeout_{0};
+  // A write lock wait ran out and no write has succeeded since.
+  bool blocked_ = false;
 };
 
 }  // namespace boptgmm::sqlite

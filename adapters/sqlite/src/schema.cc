@@ -98,7 +98,8 @@ std::span<const Migration> Migrations() { return kMigrations; }
 
 int CurrentSchemaVersion() { return static_cast<int>(Migrations().size()); }
 
-void Migrate(Connection& connection, int from_version, std::span<const Migration> steps) {
+void Migrate(Connection& connection, int from_version, std::span<const Migration> steps,
+             const std::string& applied_utc) {
   const int to_version = static_cast<int>(steps.size());
   if (from_version >= to_version) return;
   connection.Write("upgrading the schema", [&] {
@@ -114,15 +115,12 @@ void Migrate(Connection& connection, int from_version, std::span<const Migration
       connection.Exec(step.sql, context);
       // The history of upgrades, for people inspecting a file; user_version
       // stays the authoritative version.
-      std::string description = step.description;
-      for (std::size_t quote = description.find('\''); quote != std::string::npos;
-           quote = description.find('\'', quote + 2)) {
-        description.insert(quote, 1, '\'');
-      }
-      connection.Exec("INSERT INTO schema_version (version, description, applied_utc) VALUES (" +
-                          std::to_string(v + 1) + ", '" + description +
-                          "', strftime('%Y-%m-%dT%H:%M:%SZ', 'now'))",
-                      context);
+      Statement(connection,
+                "INSERT INTO schema_version (version, description, applied_utc) VALUES (?, ?, ?)")
+          .Bind(1, v + 1)
+          .Bind(2, std::string(step.description))
+          .Bind(3, applied_utc)
+          .Run(context);
     }
     // Both pragmas write page 1 and so commit or roll back with the steps.
     connection.Exec("PRAGMA application_id = " + std::to_string(kApplicationId),

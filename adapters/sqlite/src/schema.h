@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <span>
+#include <string>
 
 #include "connection.h"
 
@@ -29,7 +30,9 @@ int CurrentSchemaVersion();
 /// Brings the database from `from_version` to `steps.size()` in one
 /// BEGIN IMMEDIATE transaction and records the version and application id
 /// with it: after a failure (kFull, kBusy, a bad step) nothing has changed.
-/// Precondition: 0 <= from_version <= steps.size().
-void Migrate(Connection& connection, int from_version, std::span<const Migration> steps);
+/// `applied_utc` (the store's clock's time) stamps each step's
+/// schema_version row. Precondition: 0 <= from_version <= steps.size().
+void Migrate(Connection& connection, int from_version, std::span<const Migration> steps,
+             const std::string& applied_utc);
 
 }  // namespace boptgmm::sqlite

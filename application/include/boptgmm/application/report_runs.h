@@ -162,10 +162,10 @@ RunListing MakeRunListing(const RunReport& report);
 /// creation order when `names` is empty.
 /// @throws TrialStoreError kNotFound naming the first unknown run and listing
 ///         the known ones; whatever the store throws.
-std::vector<RunReport> ReportRuns(TrialStore& store, const std::vector<std::string>& names);
+std::vector<RunReport> ReportRuns(TrialStoreReader& store, const std::vector<std::string>& names);
 
 /// The listing of every run in the store, in creation order.
 /// @throws whatever the store throws.
-std::vector<RunListing> ListRuns(TrialStore& store);
+std::vector<RunListing> ListRuns(TrialStoreReader& store);
 
 }  // namespace boptgmm

@@ -9,9 +9,11 @@
 /// trials, evaluations and episodes are numbered within their run from 0.
 /// Every mutating call is atomic and durable when it returns (the SQLite
 /// adapter commits it): after a crash the store holds each record either
-/// whole or not at all.
+/// whole or not at all. Reports read through TrialStoreReader, which has no
+/// way to write; the optimiser writes through TrialStore, which extends it.
 
 #include <cstdint>
+#include <limits>
 #include <memory>
 #include <optional>
 #include <string>
@@ -21,6 +23,7 @@
 
 #include <Eigen/Core>
 
+#include "boptgmm/application/ports/environment.h"
 #include "boptgmm/domain/errors.h"
 #include "boptgmm/domain/gmm.h"
 
@@ -35,7 +38,7 @@ using RunConfiguration = std::vector<std::pair<std::string, std::string>>;
 /// Where a run stands.
 enum class RunStatus {
   /// Created and not yet stopped: being written now, or its process died
-  /// (TrialStore::IsRunLocked tells which).
+  /// (TrialStoreReader::IsRunLocked tells which).
   kRunning,
   /// Stopped on request (Ctrl-C) or by an error; it can be resumed.
   kInterrupted,
@@ -108,8 +111,11 @@ struct TrialRecord {
   int episodes = 0;
   /// Successful episodes (0 until complete).
   int successes = 0;
-  /// The cost told to the optimiser; NaN until complete.
-  double cost = 0.0;
+  /// The cost told to the optimiser: NaN while kPending. Once kComplete the
+  /// cost its episodes gave, or NaN when none of them counted (all were
+  /// simulation errors: the trial was told as failed); kInvalid: NaN, or
+  /// the worst cost in runs stored before that was told as failure.
+  double cost = std::numeric_limits<double>::quiet_NaN();
   /// Why the update was invalid, else empty.
   std::string message;
 };
@@ -134,9 +140,10 @@ struct EpisodeRecord {
   int index = 0;
   /// The episode seed given to Environment::Reset.
   std::uint64_t seed = 0;
-  /// ToString(EpisodeStatus): "success", "horizon", "left_workspace",
+  /// Why it ended: any EpisodeStatus but kRunning. Stored as
+  /// ToString(reason): "success", "horizon", "left_workspace",
   /// "simulation_error".
-  std::string reason;
+  EpisodeStatus reason = EpisodeStatus::kHorizon;
   /// Control steps taken.
   int steps = 0;
   /// The task's progress joint at the end (m or rad).
@@ -150,7 +157,7 @@ struct EpisodeRecord {
   /// them for successful episodes, which it refits on); else empty (0 × 0).
   Eigen::MatrixXd positions;
 
-  bool success() const { return reason == "success"; }
+  bool success() const { return reason == EpisodeStatus::kSuccess; }
 };
 
 /// How a deep evaluation stands.
@@ -238,87 +245,146 @@ class RunLock {
   RunLock() = default;
 };
 
-/// Keeps runs. One instance is one writer; it is not thread-safe (callers
-/// serialise calls). Not copyable or movable. Every method may throw
-/// TrialStoreError; mutating methods leave the store unchanged when they do.
-class TrialStore {
+/// Reads runs: what `runs`, `report`, `export` and `evaluate --run` need,
+/// and nothing that could change the store. Not thread-safe (callers
+/// serialise calls); not copyable or movable. Each public method checks its
+/// arguments (throwing InvalidArgument naming the method and the offending
+/// value) and then calls the private Do-method, so an implementation sees
+/// only valid arguments. Every method but Describe may throw TrialStoreError.
+class TrialStoreReader {
  public:
-  virtual ~TrialStore() = default;
-  TrialStore(const TrialStore&) = delete;
-  TrialStore& operator=(const TrialStore&) = delete;
-  TrialStore(TrialStore&&) = delete;
-  TrialStore& operator=(TrialStore&&) = delete;
-
-  /// Stores a new run with status kRunning.
-  /// @throws InvalidArgument for an invalid name, an empty configuration or
-  ///         no base policy.
-  /// @throws TrialStoreError kExists when the name is taken.
-  void CreateRun(const RunDefinition& run);
+  virtual ~TrialStoreReader() = default;
+  TrialStoreReader(const TrialStoreReader&) = delete;
+  TrialStoreReader& operator=(const TrialStoreReader&) = delete;
+  TrialStoreReader(TrialStoreReader&&) = delete;
+  TrialStoreReader& operator=(TrialStoreReader&&) = delete;
 
   /// The run named `name`, or nullopt.
-  std::optional<RunRecord> FindRun(const std::string& name) { return DoFindRun(name); }
+  /// @throws InvalidArgument for an invalid name (IsValidRunName).
+  std::optional<RunRecord> FindRun(const std::string& name);
 
   /// Every run, in creation order.
   std::vector<RunRecord> ListRuns() { return DoListRuns(); }
 
+  /// Whether some process (this one included) holds the run's lock now;
+  /// false when there is no such run.
+  /// @throws InvalidArgument for an invalid name.
+  bool IsRunLocked(const std::string& name);
+
+  /// Everything stored about the run.
+  /// @throws InvalidArgument for an invalid name.
+  /// @throws TrialStoreError kNotFound, kCorrupt.
+  RunHistory LoadHistory(const std::string& run);
+
+  /// Where the store is, for messages (e.g. its path); never empty (the
+  /// contract suite checks it: there is no argument to check here).
+  std::string Describe() const { return DoDescribe(); }
+
+ protected:
+  TrialStoreReader() = default;
+
+ private:
+  virtual std::optional<RunRecord> DoFindRun(const std::string& name) = 0;
+  virtual std::vector<RunRecord> DoListRuns() = 0;
+  virtual bool DoIsRunLocked(const std::string& name) = 0;
+  virtual RunHistory DoLoadHistory(const std::string& run) = 0;
+  virtual std::string DoDescribe() const = 0;
+};
+
+/// Keeps runs: the reader plus the writes. One instance is one writer.
+/// Mutating methods leave the store unchanged when they throw.
+///
+/// The contract is checked here, once: each public method checks its
+/// arguments before calling its Do-method, and the checks that need stored
+/// values (an episode's index against its owner's planned episodes, a
+/// completion against the stored status and episodes) are the protected
+/// Check* functions, which a Do-method calls with what it read inside its
+/// transaction. Implementations add no checks of their own.
+class TrialStore : public TrialStoreReader {
+ public:
+  /// Stores a new run with status kRunning and updated_utc = created_utc.
+  /// @throws InvalidArgument for an invalid name, an empty kind, an empty
+  ///         configuration or one that repeats a key, or no base policy.
+  /// @throws TrialStoreError kExists when the name is taken.
+  void CreateRun(const RunDefinition& run);
+
   /// Takes the run's write lock for as long as the returned handle lives.
+  /// @throws InvalidArgument for an invalid name.
   /// @throws TrialStoreError kLocked (naming the holder's pid and host when
   ///         known) when another live process holds it, kNotFound when there
   ///         is no such run.
-  std::unique_ptr<RunLock> LockRun(const std::string& name) { return DoLockRun(name); }
+  std::unique_ptr<RunLock> LockRun(const std::string& name);
 
-  /// Whether some process (this one included) holds the run's lock now.
-  bool IsRunLocked(const std::string& name) { return DoIsRunLocked(name); }
-
-  /// Records the run's status, its accumulated wall time and why it stopped.
+  /// Records the run's status, its accumulated wall time (s) and why it
+  /// stopped; updated_utc becomes the store's clock's time.
+  /// @throws InvalidArgument for an invalid name, a status outside RunStatus
+  ///         or wall_seconds that is negative or not finite.
+  /// @throws TrialStoreError kNotFound.
   void SetRunStatus(const std::string& name, RunStatus status, double wall_seconds,
-                    const std::string& message) {
-    DoSetRunStatus(name, status, wall_seconds, message);
-  }
+                    const std::string& message);
 
-  /// Stores a new trial (normally kPending; kInvalid for a rejected update).
+  /// Stores a new trial: kPending (cost NaN) or, for a rejected update,
+  /// kInvalid (cost NaN or finite).
+  /// successes must be 0 (it is set by CompleteTrial).
+  /// @throws InvalidArgument for an invalid name, a negative number or
+  ///         episode count, a status other than those two, successes != 0, a
+  ///         cost that breaks the rule above, or an update entry that is not
+  ///         finite.
   /// @throws TrialStoreError kExists when the number is taken, kNotFound
   ///         without the run.
-  void AddTrial(const std::string& run, const TrialRecord& trial) { DoAddTrial(run, trial); }
+  void AddTrial(const std::string& run, const TrialRecord& trial);
 
   /// Marks a pending trial complete with its outcome.
-  /// @throws InvalidArgument when successes exceed episodes or the cost is
-  ///         not finite. @throws TrialStoreError kNotFound.
+  /// `cost` is NaN for a trial told as failed (none of its episodes counted).
+  /// @throws InvalidArgument for an invalid name, a negative number,
+  ///         successes outside [0, the trial's episodes], an infinite cost,
+  ///         or a trial that is not pending.
+  /// @throws TrialStoreError kNotFound.
   void CompleteTrial(const std::string& run, int number, int successes, double cost);
 
-  /// Stores a new deep evaluation (kPending).
-  void AddEvaluation(const std::string& run, const EvaluationRecord& evaluation) {
-    DoAddEvaluation(run, evaluation);
-  }
+  /// Stores a new deep evaluation (kPending, successes 0).
+  /// @throws InvalidArgument for an invalid name, a negative number, episode
+  ///         or training-episode count, a trial below -1, another status,
+  ///         successes != 0, or an update entry that is not finite.
+  /// @throws TrialStoreError kExists, kNotFound.
+  void AddEvaluation(const std::string& run, const EvaluationRecord& evaluation);
 
   /// Marks a pending evaluation complete.
-  void CompleteEvaluation(const std::string& run, int number, int successes) {
-    DoCompleteEvaluation(run, number, successes);
-  }
+  /// @throws InvalidArgument for an invalid name, a negative number,
+  ///         successes outside [0, the evaluation's episodes], or an
+  ///         evaluation that is not pending.
+  /// @throws TrialStoreError kNotFound.
+  void CompleteEvaluation(const std::string& run, int number, int successes);
 
   /// Stores one finished episode (committed before returning).
+  /// @throws InvalidArgument for an invalid name, a set outside EpisodeSet, a
+  ///         negative owner, index or step count, an index not below the
+  ///         owner's planned episodes, a reason that is not an end reason
+  ///         (kRunning or outside EpisodeStatus), a final progress that is
+  ///         not finite, a duration that is negative or not finite, or
+  ///         positions that are not N x 3 (or empty) and finite.
   /// @throws TrialStoreError kExists when (set, owner, index) is stored
   ///         already, kNotFound when its trial or evaluation is not.
-  void AddEpisode(const std::string& run, const EpisodeRecord& episode) {
-    DoAddEpisode(run, episode);
-  }
-
-  /// Everything stored about the run.
-  /// @throws TrialStoreError kNotFound, kCorrupt.
-  RunHistory LoadHistory(const std::string& run) { return DoLoadHistory(run); }
-
-  /// Where the store is, for messages (e.g. its path).
-  std::string Describe() const { return DoDescribe(); }
+  void AddEpisode(const std::string& run, const EpisodeRecord& episode);
 
  protected:
   TrialStore() = default;
 
+  /// For DoAddEpisode: throws InvalidArgument unless the episode's index is
+  /// below `planned`, the stored episode count of its trial or evaluation.
+  static void CheckEpisodeFitsOwner(const std::string& run, const EpisodeRecord& episode,
+                                    int planned);
+  /// For DoCompleteTrial: throws InvalidArgument unless the stored trial is
+  /// pending and `successes` <= its stored episodes.
+  static void CheckTrialCompletable(const std::string& run, int number, int successes,
+                                    TrialStatus stored_status, int stored_episodes);
+  /// For DoCompleteEvaluation: as CheckTrialCompletable, for an evaluation.
+  static void CheckEvaluationCompletable(const std::string& run, int number, int successes,
+                                         EvaluationStatus stored_status, int stored_episodes);
+
  private:
   virtual void DoCreateRun(const RunDefinition& run) = 0;
-  virtual std::optional<RunRecord> DoFindRun(const std::string& name) = 0;
-  virtual std::vector<RunRecord> DoListRuns() = 0;
   virtual std::unique_ptr<RunLock> DoLockRun(const std::string& name) = 0;
-  virtual bool DoIsRunLocked(const std::string& name) = 0;
   virtual void DoSetRunStatus(const std::string& name, RunStatus status, double wall_seconds,
                               const std::string& message) = 0;
   virtual void DoAddTrial(const std::string& run, const TrialRecord& trial) = 0;
@@ -327,11 +393,14 @@ class TrialStore {
   virtual void DoAddEvaluation(const std::string& run, const EvaluationRecord& evaluation) = 0;
   virtual void DoCompleteEvaluation(const std::string& run, int number, int successes) = 0;
   virtual void DoAddEpisode(const std::string& run, const EpisodeRecord& episode) = 0;
-  virtual RunHistory DoLoadHistory(const std::string& run) = 0;
-  virtual std::string DoDescribe() const = 0;
 };
 
 /// True when `name` is a valid run name (1–64 of [A-Za-z0-9_.-]).
 bool IsValidRunName(std::string_view name);
+
+/// The inverse of ToString(EpisodeStatus) for an end reason: "success",
+/// "horizon", "left_workspace", "simulation_error".
+/// @throws InvalidArgument for any other text ("running" included).
+EpisodeStatus EpisodeReasonFromString(std::string_view text);
 
 }  // namespace boptgmm
