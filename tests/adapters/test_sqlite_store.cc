@@ -147,12 +147,17 @@ std::optional<int> InUnprivilegedChild(const std::function<int()>& body) {
   return WEXITSTATUS(status);
 }
 
-// Exit codes of the child bodies: 0 opened, 10 + kind on TrialStoreError.
-int OpenCode(const fs::path& path, Access access) {
+// Exit codes of the child bodies: 0 opened, 10 + kind on TrialStoreError,
+// 5 when the message lacks `expected`.
+int OpenCode(const fs::path& path, Access access, const std::string& expected = "") {
   try {
     const auto store = Open(path, access);
     return store->ListRuns().size() == 1 ? 0 : 4;
   } catch (const TrialStoreError& e) {
+    if (std::string(e.what()).find(expected) == std::string::npos) {
+      std::fprintf(stderr, "message lacks '%s': %s\n", expected.c_str(), e.what());
+      return 5;
+    }
     return 10 + static_cast<int>(e.kind());
   }
 }
@@ -410,7 +415,8 @@ TEST_CASE("SqliteTrialStore refuses to write where it may not, leaving the file 
     fs::permissions(dir.path(), fs::perms::all);
     fs::permissions(sub, fs::perms::all);
     fs::permissions(path, fs::perms::owner_read | fs::perms::group_read | fs::perms::others_read);
-    const std::optional<int> read_write = InUnprivilegedChild([&] { return OpenCode(path, Access::kReadWrite); });
+    const std::optional<int> read_write = InUnprivilegedChild(
+        [&] { return OpenCode(path, Access::kReadWrite, "the file is not writable"); });
     if (!read_write) {
       WARN("cannot drop root privileges here; skipped");
       return;
@@ -424,7 +430,9 @@ TEST_CASE("SqliteTrialStore refuses to write where it may not, leaving the file 
     fs::permissions(sub, fs::perms::owner_read | fs::perms::owner_exec | fs::perms::group_read |
                              fs::perms::group_exec | fs::perms::others_read |
                              fs::perms::others_exec);
-    const std::optional<int> read_write = InUnprivilegedChild([&] { return OpenCode(path, Access::kReadWrite); });
+    const std::optional<int> read_write = InUnprivilegedChild([&] {
+      return OpenCode(path, Access::kReadWrite, "its directory " + sub.string() + " is not writable");
+    });
     if (!read_write) {
       WARN("cannot drop root privileges here; skipped");
       return;
