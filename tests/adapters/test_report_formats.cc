@@ -48,7 +48,7 @@ void AddTrainingEpisodes(RunHistory* history, int trial, int count) {
     e.set = EpisodeSet::kTraining;
     e.owner = trial;
     e.index = i;
-    e.reason = "success";
+    e.reason = EpisodeStatus::kSuccess;
     history->episodes.push_back(e);
   }
 }
