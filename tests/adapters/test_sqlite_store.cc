@@ -756,18 +756,16 @@ TEST_CASE("SqliteTrialStore refuses a database cut short or padded by a few byte
   CHECK(Open(path, Access::kReadOnly)->LoadHistory("run").episodes.size() == 41);
 }
 
-TEST_CASE("SqliteTrialStore opens a database whose WAL still holds data", "[adapters][sqlite]") {
-  const TempDir dir;
-  const fs::path path = dir / "runs.db";
-  FillDatabase(path, 2);
-  // A writer that dies without closing leaves its commits in runs.db-wal.
+// A writer that dies without closing: trial 1 with `episodes` episodes,
+// each its own commit, left in runs.db-wal (no checkpoint ever runs).
+void LeaveCommitsInWal(const fs::path& path, int episodes) {
   const pid_t child = ::fork();
   REQUIRE(child >= 0);
   if (child == 0) {
     try {
-      auto* store = Open(path).release();  // never closed: no checkpoint
-      store->AddTrial("run", MakeTrial(1, Vector({0.25}), 40));
-      for (int i = 0; i < 40; ++i) {
+      auto* store = Open(path).release();  // never closed
+      store->AddTrial("run", MakeTrial(1, Vector({0.25}), episodes));
+      for (int i = 0; i < episodes; ++i) {
         store->AddEpisode("run", MakeEpisode(EpisodeSet::kTraining, 1, i, 50 + i));
       }
     } catch (...) {
@@ -779,6 +777,13 @@ TEST_CASE("SqliteTrialStore opens a database whose WAL still holds data", "[adap
   REQUIRE(::waitpid(child, &status, 0) == child);
   REQUIRE(WIFEXITED(status));
   REQUIRE(WEXITSTATUS(status) == 0);
+}
+
+TEST_CASE("SqliteTrialStore opens a database whose WAL still holds data", "[adapters][sqlite]") {
+  const TempDir dir;
+  const fs::path path = dir / "runs.db";
+  FillDatabase(path, 2);
+  LeaveCommitsInWal(path, 40);
   REQUIRE(fs::file_size(path.string() + "-wal") > 40 * 4096);
   CHECK(fs::file_size(path) % 4096 == 0);
   CHECK(Open(path, Access::kReadOnly)->LoadHistory("run").episodes.size() == 43);
@@ -894,21 +899,7 @@ TEST_CASE("SqliteTrialStore read-only open beside a WAL in a directory it cannot
   FillDatabase(path, 2);
   // A writer that died left its commits in runs.db-wal; SQLite's -shm index
   // is gone (e.g. the files were copied without it).
-  const pid_t child = ::fork();
-  REQUIRE(child >= 0);
-  if (child == 0) {
-    try {
-      auto* store = Open(path).release();
-      store->AddTrial("run", MakeTrial(1, Vector({0.25}), 1));
-    } catch (...) {
-      ::_exit(1);
-    }
-    ::_exit(0);
-  }
-  int status = 0;
-  REQUIRE(::waitpid(child, &status, 0) == child);
-  REQUIRE(WIFEXITED(status));
-  REQUIRE(WEXITSTATUS(status) == 0);
+  LeaveCommitsInWal(path, 1);
   REQUIRE(fs::file_size(path.string() + "-wal") > 0);
   fs::remove(path.string() + "-shm");
   const std::string bytes = ReadText(path);
