@@ -23,6 +23,7 @@ using testing::CheckFails;
 using testing::CountLines;
 using testing::ReadText;
 using testing::TempDir;
+using testing::WriteText;
 using Outcome = testing::CliOutcome;
 
 Outcome Run(const TempDir& dir, const std::string& args) { return testing::RunCli(dir, args); }
@@ -236,6 +237,24 @@ TEST_CASE("runs and report refuse a missing database without creating it",
   CheckFails(Run(dir, "report --db missing.db"), 1, "report", "missing.db");
   CHECK_FALSE(std::filesystem::exists(dir / "missing.db"));
   CHECK(dir.Entries().empty());
+}
+
+TEST_CASE("resume and the readers leave an empty or cut-short database as it is",
+          "[integration][report]") {
+  TempDir dir;
+  WriteText(dir / "empty.db", "");
+  // resume never creates: an empty file is no database to resume.
+  CheckFails(Run(dir, "resume --db empty.db --run door-b"), 1, "resume", "empty (0 bytes)");
+  CheckFails(Run(dir, "runs --db empty.db"), 1, "runs", "empty.db");
+  CHECK(std::filesystem::file_size(dir / "empty.db") == 0);
+  WriteDatabase(dir / "runs.db");
+  const std::string whole = ReadText(dir / "runs.db");
+  const std::string cut = whole.substr(0, whole.size() - 3);
+  WriteText(dir / "runs.db", cut);
+  CheckFails(Run(dir, "runs --db runs.db"), 1, "runs", "not a whole number of its");
+  CheckFails(Run(dir, "resume --db runs.db --run door-b"), 1, "resume", "cut short");
+  CHECK(ReadText(dir / "runs.db") == cut);
+  CHECK(dir.Entries() == std::vector<std::string>{"empty.db", "runs.db"});
 }
 
 }  // namespace boptgmm
