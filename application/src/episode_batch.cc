@@ -37,7 +37,7 @@ void EpisodeBatchRunner::Run(const EpisodeBatch& batch, const std::vector<int>& 
     record.owner = batch.owner;
     record.index = index;
     record.seed = seed;
-    record.reason = std::string(ToString(episode.reason));
+    record.reason = episode.reason;
     record.steps = episode.steps;
     record.final_progress = episode.final_progress;
     record.duration_seconds = (clock_.Monotonic() - begin).count();

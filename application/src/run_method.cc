@@ -12,7 +12,7 @@ TrialVerdict JudgeTrial(const std::vector<EpisodeRecord>& episodes) {
   TrialVerdict verdict;
   for (const EpisodeRecord& episode : episodes) {
     // A simulation error is not the policy's failure: it is left out.
-    if (episode.reason == ToString(EpisodeStatus::kSimulationError)) continue;
+    if (episode.reason == EpisodeStatus::kSimulationError) continue;
     ++verdict.counted;
     if (episode.success()) ++verdict.successes;
   }
