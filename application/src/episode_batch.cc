@@ -3,6 +3,8 @@
 #include <mutex>
 #include <utility>
 
+#include "boptgmm/domain/errors.h"
+
 namespace boptgmm {
 
 EpisodeBatchRunner::EpisodeBatchRunner(const EnvironmentFactory& environments,
@@ -27,7 +29,10 @@ void EpisodeBatchRunner::Run(const EpisodeBatch& batch, const std::vector<int>& 
     auto& environment = workers_[static_cast<std::size_t>(worker)];
     auto& controller = controller_of[static_cast<std::size_t>(worker)];
     if (!environment) environment = environments_.Create();
-    if (!controller) controller = controllers();
+    if (!controller) {
+      controller = controllers();
+      if (!controller) throw InvalidArgument("the run's controller factory made no controller");
+    }
     const int index = missing[static_cast<std::size_t>(task)];
     const std::uint64_t seed = batch.seeds[static_cast<std::size_t>(index)];
     const auto begin = clock_.Monotonic();

@@ -2,11 +2,10 @@
 
 #include <cmath>
 #include <memory>
-#include <mutex>
-#include <optional>
 #include <sstream>
 #include <utility>
 
+#include "boptgmm/domain/errors.h"
 #include "boptgmm/domain/gmr.h"
 
 namespace boptgmm {
@@ -16,19 +15,12 @@ double Rate(int successes, int episodes) {
   return episodes > 0 ? static_cast<double>(successes) / episodes : std::nan("");
 }
 
-// GMR controllers of `policy` (which must outlive the factory), compiled
-// once per batch and only when an episode is run: a replayed batch compiles
+// Makes GMR controllers of `policy`, compiled once per batch, on the calling
+// thread and only when an episode is to run: a replayed batch compiles
 // nothing.
-ControllerFactory GmrControllers(const Gmm& policy) {
-  struct Compiled {
-    std::once_flag once;
-    std::optional<GmrPolicy> gmr;
-  };
-  auto compiled = std::make_shared<Compiled>();
-  return [compiled, &policy] {
-    std::call_once(compiled->once, [&] { compiled->gmr.emplace(policy); });
-    return std::make_unique<GmrController>(*compiled->gmr);
-  };
+ControllerFactory CompileGmrControllers(const Gmm& policy) {
+  auto compiled = std::make_shared<const GmrPolicy>(policy);
+  return [compiled] { return std::make_unique<GmrController>(*compiled); };
 }
 
 }  // namespace
@@ -81,19 +73,24 @@ bool RunDriver::TargetReached() const {
 bool RunDriver::ShouldStop() const { return TargetReached() || ports_.stop.requested(); }
 
 std::optional<std::vector<EpisodeRecord>> RunDriver::EnsureEpisodes(
-    const EpisodeBatch& batch, const ControllerFactory& controllers) {
+    const EpisodeBatch& batch, const std::function<ControllerFactory()>& make_controllers) {
   std::vector<int> missing;
   for (int i = 0; i < static_cast<int>(batch.seeds.size()); ++i) {
     if (!replay_.Episode(batch.set, batch.owner, i, batch.seeds[static_cast<std::size_t>(i)])) {
       missing.push_back(i);
     }
   }
-  episodes_.Run(batch, missing, controllers, [&](EpisodeRecord record) {
+  if (missing.empty()) return Stored(batch);
+  episodes_.Run(batch, missing, make_controllers(), [&](EpisodeRecord record) {
     ports_.store.AddEpisode(name_, record);
     ++summary_.episodes_run;
     replay_.Remember(std::move(record));
     Report(RunEvent::kEpisode, phase_, "");
   });
+  return Stored(batch);
+}
+
+std::optional<std::vector<EpisodeRecord>> RunDriver::Stored(const EpisodeBatch& batch) const {
   std::vector<EpisodeRecord> records;
   records.reserve(batch.seeds.size());
   for (int i = 0; i < static_cast<int>(batch.seeds.size()); ++i) {
@@ -127,7 +124,7 @@ bool RunDriver::EnsureEvaluation(int number, int trial, const Eigen::VectorXd& u
   for (int i = 0; i < evaluation.episodes; ++i) {
     batch.seeds[static_cast<std::size_t>(i)] = HeldOutEpisodeSeed(settings_.seed, i);
   }
-  const auto records = EnsureEpisodes(batch, GmrControllers(policy));
+  const auto records = EnsureEpisodes(batch, [&] { return CompileGmrControllers(policy); });
   if (!records) return false;
   int successes = 0;
   for (const EpisodeRecord& record : *records) successes += record.success() ? 1 : 0;
@@ -174,13 +171,24 @@ void RunDriver::StoreTrial(int number, const Eigen::VectorXd& update, const std:
 std::optional<TrialResult> RunDriver::RunTrial(int number, const Eigen::VectorXd& update,
                                                const std::string& note, const Gmm& policy,
                                                EpisodeRecording recording) {
-  return RunTrial(number, update, note, GmrControllers(policy), recording);
+  return Trial(number, update, note, [&] { return CompileGmrControllers(policy); }, recording);
 }
 
 std::optional<TrialResult> RunDriver::RunTrial(int number, const Eigen::VectorXd& update,
                                                const std::string& note,
                                                const ControllerFactory& controllers,
                                                EpisodeRecording recording) {
+  return Trial(number, update, note, [&] { return controllers; }, recording);
+}
+
+std::optional<TrialResult> RunDriver::Trial(int number, const Eigen::VectorXd& update,
+                                            const std::string& note,
+                                            const std::function<ControllerFactory()>& controllers,
+                                            EpisodeRecording recording) {
+  if (number != trials_) {
+    throw InvalidArgument("run '" + name_ + "': the method ran trial " + std::to_string(number) +
+                          " where trial " + std::to_string(trials_) + " is next");
+  }
   StoreTrial(number, update, note, nullptr);
   phase_ = RunPhase::kTraining;
   EpisodeBatch batch{.set = EpisodeSet::kTraining, .owner = number, .seeds = {},
@@ -203,6 +211,11 @@ std::optional<TrialResult> RunDriver::RunTrial(int number, const Eigen::VectorXd
 }
 
 void RunDriver::RejectTrial(int number, const Eigen::VectorXd& update, const std::string& why) {
+  if (number != trials_) {
+    throw InvalidArgument("run '" + name_ + "': the method rejected trial " +
+                          std::to_string(number) + " where trial " + std::to_string(trials_) +
+                          " is next");
+  }
   const TrialVerdict verdict = InvalidTrial();
   StoreTrial(number, update, why, &verdict);
   ++trials_;
@@ -239,6 +252,18 @@ void RunDriver::ReportTrial(int number, const TrialVerdict& verdict, const std::
 }
 
 OptimizeSummary RunDriver::Finish(bool finished) {
+  // A finished run has replayed everything stored: a stored step past the
+  // end means this build would have stopped earlier than the one that wrote
+  // it (or the history was altered), and finishing would ignore it.
+  if (finished && replay_.Trial(trials_) != nullptr) {
+    Mismatch("stored trial " + std::to_string(trials_) + " lies past the end this build reaches (" +
+             std::to_string(trials_) + " trials)");
+  }
+  if (finished && replay_.Evaluation(next_evaluation_) != nullptr) {
+    Mismatch("stored evaluation " + std::to_string(next_evaluation_) +
+             " lies past the end this build reaches (" + std::to_string(next_evaluation_) +
+             " deep evaluations)");
+  }
   summary_.ending = finished ? RunEnding::kFinished : RunEnding::kInterrupted;
   summary_.trials = replay_.stored_trials();
   summary_.training_episodes = replay_.training_episodes();

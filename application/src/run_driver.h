@@ -5,6 +5,8 @@
 // the summary.
 
 #include <chrono>
+#include <cmath>
+#include <functional>
 #include <optional>
 #include <string>
 #include <vector>
@@ -57,8 +59,16 @@ class RunDriver final : public RunSteps {
                   const TrialVerdict* invalid);
   // The batch's records, running the ones not stored; nullopt when a stop
   // left some unrun.
-  std::optional<std::vector<EpisodeRecord>> EnsureEpisodes(const EpisodeBatch& batch,
-                                                           const ControllerFactory& controllers);
+  // `make_controllers` is called (once) only when an episode is missing.
+  std::optional<std::vector<EpisodeRecord>> EnsureEpisodes(
+      const EpisodeBatch& batch, const std::function<ControllerFactory()>& make_controllers);
+  // The batch's stored records, or nullopt when some are not stored.
+  std::optional<std::vector<EpisodeRecord>> Stored(const EpisodeBatch& batch) const;
+  // RunTrial's body; refuses a trial that is not the next one.
+  std::optional<TrialResult> Trial(int number, const Eigen::VectorXd& update,
+                                   const std::string& note,
+                                   const std::function<ControllerFactory()>& controllers,
+                                   EpisodeRecording recording);
   // Deep evaluation `number` of `policy` (stored or new). False when
   // interrupted.
   bool EnsureEvaluation(int number, int trial, const Eigen::VectorXd& update, const Gmm& policy);

@@ -610,10 +610,11 @@ namespace {
 
 // Stops a run after `episodes` episodes, then resumes it through a store
 // that tampers with the loaded history; the resume must refuse with
-// `expected` in its message and run no episode.
+// `expected` in its message, having run `new_episodes` (the ones before the
+// refused step).
 void RequireRefusedResume(const OptimizeRequest& request, int episodes,
                           const std::function<void(RunHistory&)>& tamper,
-                          const std::string& expected) {
+                          const std::string& expected, int new_episodes = 0) {
   InMemoryTrialStore store;
   {
     Harness first(store, 1, episodes);
@@ -629,7 +630,7 @@ void RequireRefusedResume(const OptimizeRequest& request, int episodes,
     CHECK_THAT(error.what(), Catch::Contains(expected) &&
                                  Catch::Contains("cannot be continued bit-identically"));
   }
-  CHECK(store.episode_count("reach-1") == stored);
+  CHECK(store.episode_count("reach-1") == stored + new_episodes);
   CHECK(store.FindRun("reach-1")->status == RunStatus::kInterrupted);
 }
 
@@ -672,6 +673,17 @@ TEST_CASE("a resume refuses a stored history this build would not produce",
       h.evaluations[1].update[0] = -h.evaluations[1].update[0] + 1e-3;
     }, "stored evaluation 1 is of trial");
   }
+  SECTION("a stored trial lies past the end this build reaches") {
+    // Every trial is stored; an extra one after the last means the writer
+    // went on where this build stops (it must not be ignored).
+    const int total = static_cast<int>(Uninterrupted(bopt).episodes.size());
+    RequireRefusedResume(bopt, total - 2, [](RunHistory& h) {
+      REQUIRE(h.trials.size() == 12);
+      TrialRecord extra = h.trials.back();
+      extra.number = 12;
+      h.trials.push_back(extra);
+    }, "stored trial 12 lies past the end this build reaches (12 trials)", 2);
+  }
   SECTION("a valid trial is stored as invalid") {
     RequireRefusedResume(bopt, 30, [](RunHistory& h) {
       h.trials[2].status = TrialStatus::kInvalid;
@@ -684,6 +696,40 @@ TEST_CASE("a resume refuses a stored history this build would not produce",
       h.trials[1].message = "model 0";
     }, "stored trial 1 ran model 0, this build runs model ");
   }
+}
+
+// A fingerprint of everything a run stores that a build decides: every
+// trial, evaluation and episode field except wall times.
+std::string HistoryFingerprint(const RunHistory& history) {
+  Fnv1a hash;
+  const auto add_int = [&](long long v) { hash.Add(&v, sizeof v); };
+  for (const TrialRecord& t : history.trials) {
+    add_int(t.number), add_int(static_cast<int>(t.status)), add_int(t.episodes),
+        add_int(t.successes);
+    hash.Add(t.update).Add(&t.cost, sizeof t.cost).Add(t.message.data(), t.message.size());
+  }
+  for (const EvaluationRecord& e : history.evaluations) {
+    add_int(e.number), add_int(e.trial), add_int(e.training_episodes), add_int(e.episodes),
+        add_int(e.successes), add_int(static_cast<int>(e.status));
+    hash.Add(e.update);
+  }
+  for (const EpisodeRecord& e : history.episodes) {
+    add_int(static_cast<int>(e.set)), add_int(e.owner), add_int(e.index),
+        add_int(static_cast<long long>(e.seed)), add_int(static_cast<int>(e.reason)),
+        add_int(e.steps);
+    hash.Add(&e.final_progress, sizeof e.final_progress).Add(e.positions);
+  }
+  return hash.Hex();
+}
+
+TEST_CASE("the stored histories stay those of earlier builds", "[application][optimize]") {
+  // Pinned values, computed with the build before the run-loop split
+  // (45cd89a) by the same fields: a change to the optimiser, the run loop, the seeds or the
+  // episode loop that changes any stored bit fails here, not only a
+  // comparison of two runs of the same build.
+  CHECK(HistoryFingerprint(Uninterrupted(SmallRequest())) == "d4e3a6c3e44c3215");
+  CHECK(HistoryFingerprint(Uninterrupted(SmallRequest(OptimizationMethod::kOnlineGmm))) ==
+        "5707a7011e974c00");
 }
 
 TEST_CASE("a trial's stored cost is what the optimiser was told",

@@ -110,12 +110,18 @@ class RunSteps {
   /// vector) and `note` (what the method records about it, e.g. which model
   /// ran; checked on resume), run with `policy`'s GMR. Returns nullopt when a
   /// stop request left episodes unrun (everything run is stored).
+  /// Trials are numbered 0, 1, 2, … in the order the method runs or rejects
+  /// them. @throws InvalidArgument for a number that is not the next one.
   /// @throws RunMismatchError when the stored trial differs.
   virtual std::optional<TrialResult> RunTrial(int number, const Eigen::VectorXd& update,
                                               const std::string& note, const Gmm& policy,
                                               EpisodeRecording recording) = 0;
 
-  /// The same with any controller (one per worker from `controllers`).
+  /// The same with any controller. `controllers` is called from the worker
+  /// threads, concurrently, once per worker and trial, and only when an
+  /// episode of the trial is not stored yet; one controller then runs
+  /// several of the trial's episodes in an order that depends on scheduling,
+  /// so its Begin must reset all per-episode state.
   virtual std::optional<TrialResult> RunTrial(int number, const Eigen::VectorXd& update,
                                               const std::string& note,
                                               const ControllerFactory& controllers,
