@@ -62,7 +62,9 @@ int RunEvaluate(int argc, char** argv) {
     const int episodes = Get<int>(in, "episodes");
     if (episodes < 1) throw UsageError("--episodes must be >= 1, got " + std::to_string(episodes));
     const int threads = Get<int>(in, "threads");
-    if (threads < 0) throw UsageError("--threads must be >= 0, got " + std::to_string(threads));
+    if (const std::string error = ThreadPoolWorkersError(threads); !error.empty()) {
+      throw UsageError("--threads " + error);
+    }
     const std::uint64_t seed = ParseSeed(Get<std::string>(in, "seed"), "--seed");
     const bool json = IsJsonFormat(Get<std::string>(in, "format"));
 

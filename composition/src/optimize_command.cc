@@ -212,8 +212,8 @@ struct Plan {
 void ReadRunOptions(const Invocation& in, Plan* plan) {
   plan->db = Get<std::string>(in, "db");
   plan->threads = Get<int>(in, "threads");
-  if (plan->threads < 0) {
-    throw UsageError("--threads must be >= 0, got " + std::to_string(plan->threads));
+  if (const std::string error = ThreadPoolWorkersError(plan->threads); !error.empty()) {
+    throw UsageError("--threads " + error);
   }
   const std::string synchronous = Get<std::string>(in, "synchronous");
   if (synchronous != "full" && synchronous != "normal") {

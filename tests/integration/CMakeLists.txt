@@ -11,3 +11,5 @@ add_dependencies(test_integration_optimize bopt-gmm)
 boptgmm_add_test(test_integration_report SOURCES test_report_cli.cc
   LIBS boptgmm::adapter_sqlite boptgmm::application nlohmann_json::nlohmann_json)
 add_dependencies(test_integration_report bopt-gmm)
+boptgmm_add_test(test_integration_threads SOURCES test_threads_cli.cc LIBS boptgmm::infrastructure)
+add_dependencies(test_integration_threads bopt-gmm)

@@ -7,10 +7,28 @@
 #include <exception>
 #include <functional>
 #include <mutex>
+#include <string>
 #include <thread>
 #include <vector>
 
 namespace boptgmm {
+
+/// The largest worker count a ThreadPool accepts: 4 per hardware thread
+/// (std::thread::hardware_concurrency()), and never less than 256. Episodes
+/// are CPU-bound, so more workers than hardware threads only add switching;
+/// the cap turns a typo such as 100000 into an error instead of tens of
+/// thousands of threads.
+int MaxThreadPoolWorkers() noexcept;
+
+/// Empty if ThreadPool accepts `num_workers` (0 <= num_workers <=
+/// MaxThreadPoolWorkers()); otherwise why not, worded to follow the name of
+/// the setting, e.g. "must be in [0, 256] (...), got 100000". Lets a command
+/// line name its own flag in the error.
+std::string ThreadPoolWorkersError(int num_workers);
+
+/// Starts one thread running `body` and returns it, as std::thread's
+/// constructor does; throws std::system_error when the system refuses.
+using ThreadStarter = std::function<std::thread(std::function<void()> body)>;
 
 /// N persistent threads that run one parallel loop at a time. The calling
 /// thread takes part as worker 0, so a pool of size 1 starts no thread and
@@ -18,9 +36,17 @@ namespace boptgmm {
 /// its threads. ForEach may be called from one thread at a time.
 class ThreadPool {
  public:
-  /// @param num_workers total workers including the caller, >= 1; 0 means
+  /// @param num_workers total workers including the caller, in
+  ///        [0, MaxThreadPoolWorkers()]; 0 means
   ///        std::thread::hardware_concurrency() (at least 1).
-  explicit ThreadPool(int num_workers);
+  /// @param start_thread how each of the num_workers - 1 threads is started;
+  ///        tests inject failures here.
+  /// @throws InvalidArgument if num_workers is out of range.
+  /// @throws ExternalError if the system refuses a thread (a process or
+  ///         memory limit: `ulimit -u`, a container's pids limit). The
+  ///         threads started before are stopped and joined first; the message
+  ///         gives the system's reason and how many were asked for and started.
+  explicit ThreadPool(int num_workers, const ThreadStarter& start_thread = StartStdThread);
   ~ThreadPool();
   ThreadPool(const ThreadPool&) = delete;
   ThreadPool& operator=(const ThreadPool&) = delete;
@@ -36,9 +62,13 @@ class ThreadPool {
   /// skipped and the first exception is rethrown here.
   void ForEach(int count, const std::function<void(int index, int worker)>& task);
 
+  /// The default ThreadStarter: std::thread(std::move(body)).
+  static std::thread StartStdThread(std::function<void()> body);
+
  private:
   void WorkerLoop(int worker);
   void RunTasks(int worker);
+  void StopAndJoin() noexcept;
 
   std::vector<std::thread> threads_;
   std::mutex mutex_;
