@@ -1,7 +1,10 @@
 #!/usr/bin/env bash
-# Sets up a fresh Debian 12 machine for bopt-gmm and builds it in Release.
-#   scripts/setup.sh            install packages, configure and build into ./build
+# Sets up a fresh Debian 12 machine for bopt-gmm and builds the program in Release.
+#   scripts/setup.sh            install packages, configure and build build/bin/bopt-gmm
 #   BUILD_DIR=out scripts/setup.sh   build elsewhere
+# Only the bopt-gmm target is built, so the first command of the README starts the
+# main job without waiting for the test suites and benchmarks; scripts/test.sh
+# builds those.
 # Needs root or sudo for apt-get; safe to run again (it only installs what is missing).
 set -euo pipefail
 
@@ -41,5 +44,5 @@ fi
 
 jobs=$(nproc 2>/dev/null || echo 2)
 cmake -S "$repo" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release ${CMAKE_ARGS:-}
-cmake --build "$build_dir" -j "$jobs"
-echo "setup: built into $build_dir"
+cmake --build "$build_dir" -j "$jobs" --target bopt-gmm
+echo "setup: built $build_dir/bin/bopt-gmm (scripts/test.sh builds the tests and benchmarks)"
