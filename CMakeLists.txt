@@ -15,9 +15,11 @@ set(CMAKE_RUNTIME_OUTPUT_DIRECTORY ${CMAKE_BINARY_DIR}/bin)
 option(BOPTGMM_BUILD_TESTS "Build the Catch2 test suite" ON)
 option(BOPTGMM_BUILD_BENCHMARKS "Build the bopt-gmm-bench program" ON)
 option(BOPTGMM_WERROR "Treat compiler warnings as errors" OFF)
+option(BOPTGMM_SANITIZE "Build with AddressSanitizer and UndefinedBehaviorSanitizer (scripts/sanitize.sh)" OFF)
 
 list(APPEND CMAKE_MODULE_PATH ${CMAKE_CURRENT_SOURCE_DIR}/cmake)
 include(BoptGmmTargets)
+include(BoptGmmSanitize)
 
 find_package(Eigen3 3.4 REQUIRED NO_MODULE)
 find_package(Boost 1.74 REQUIRED COMPONENTS program_options)
