@@ -8,6 +8,7 @@
 #include "boptgmm/adapters/mujoco/episode_csv.h"
 #include "boptgmm/application/episodes.h"
 #include "boptgmm/application/fit_policy.h"
+#include "boptgmm/infrastructure/thread_pool.h"
 #include "settings_flags.h"
 
 namespace boptgmm::cli {
@@ -123,8 +124,8 @@ RunConfiguration Plan::Extra() const {
 void ReadRunOptions(const Invocation& in, Plan* plan) {
   plan->db = Get<std::string>(in, "db");
   plan->threads = Get<int>(in, "threads");
-  if (plan->threads < 0) {
-    throw UsageError("--threads must be >= 0, got " + std::to_string(plan->threads));
+  if (const std::string error = ThreadPoolWorkersError(plan->threads); !error.empty()) {
+    throw UsageError("--threads " + error);
   }
   const std::string synchronous = Get<std::string>(in, "synchronous");
   if (synchronous != "full" && synchronous != "normal") {
