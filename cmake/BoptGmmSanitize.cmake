@@ -14,4 +14,6 @@ if(BOPTGMM_SANITIZE)
   add_compile_options(-fsanitize=address,undefined -fno-sanitize-recover=all
                       -fno-omit-frame-pointer)
   add_link_options(-fsanitize=address,undefined)
+  # The allocation counter then counts through the sanitizer's hooks.
+  add_compile_definitions(BOPTGMM_SANITIZE=1)
 endif()

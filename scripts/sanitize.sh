@@ -9,9 +9,8 @@
 #   BUILD_DIR=out scripts/sanitize.sh      build elsewhere
 #   scripts/sanitize.sh -R 'test_domain'   extra arguments go to ctest
 # Packages as for scripts/setup.sh (GCC ships the sanitizer runtimes).
-# Known gap: test_domain_gmr and test_domain_surrogate link the allocation counter
-# (tests/support/allocation_counter.cc), whose malloc replaces ASan's and crashes
-# during ASan's start-up, so ctest registers none of their tests in this build.
+# The allocation counter (tests/support/allocation_counter.cc) counts through
+# ASan's allocation hooks in this build instead of replacing malloc.
 set -euo pipefail
 
 repo=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)

@@ -29,6 +29,7 @@ void Count() {
   if (g_counting.load(std::memory_order_relaxed)) g_count.fetch_add(1, std::memory_order_relaxed);
 }
 
+#if !defined(BOPTGMM_SANITIZE)
 void* NewOrThrow(std::size_t size) {
   // malloc(0) may return nullptr; operator new must return a unique pointer.
   void* pointer = std::malloc(size == 0 ? 1 : size);
@@ -43,6 +44,7 @@ void* NewAlignedOrThrow(std::size_t size, std::align_val_t alignment) {
   }
   return pointer;
 }
+#endif
 
 }  // namespace
 
@@ -67,6 +69,25 @@ void KeepAlive(const void* pointer) {
 
 }  // namespace boptgmm::testing
 
+#if defined(BOPTGMM_SANITIZE)
+// Under AddressSanitizer the allocator belongs to the sanitizer runtime, and
+// replacing malloc crashes its start-up; it reports every allocation (the
+// malloc family and operator new alike) to a hook instead.
+// Declared here: GCC ships the runtime (libasan) but not its headers.
+extern "C" int __sanitizer_install_malloc_and_free_hooks(
+    void (*malloc_hook)(const volatile void*, std::size_t),
+    void (*free_hook)(const volatile void*));
+
+namespace {
+void OnAllocation(const volatile void* /*pointer*/, std::size_t /*size*/) {
+  boptgmm::testing::Count();
+}
+void OnRelease(const volatile void* /*pointer*/) {}
+[[maybe_unused]] const int g_hooks_installed =
+    __sanitizer_install_malloc_and_free_hooks(OnAllocation, OnRelease);
+}  // namespace
+
+#else
 // The malloc family (glibc supports replacing it in the executable). glibc
 // declares these noexcept in C++, so the definitions must say so too.
 extern "C" {
@@ -151,3 +172,5 @@ void operator delete(void* pointer, std::align_val_t, const std::nothrow_t&) noe
 void operator delete[](void* pointer, std::align_val_t, const std::nothrow_t&) noexcept {
   std::free(pointer);
 }
+
+#endif  // BOPTGMM_SANITIZE
