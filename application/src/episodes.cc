@@ -17,6 +17,7 @@ std::string_view ToString(EpisodeStatus status) {
     case EpisodeStatus::kHorizon: return "horizon";
     case EpisodeStatus::kLeftWorkspace: return "left_workspace";
     case EpisodeStatus::kSimulationError: return "simulation_error";
+    case EpisodeStatus::kAborted: return "aborted";
   }
   return "unknown";
 }
@@ -77,7 +78,9 @@ EpisodeOutcome RunEpisode(Environment& environment, EpisodeController& controlle
   outcome.reason = status;
   outcome.steps = steps;
   outcome.final_progress = observation.object_joint;
-  if (status == EpisodeStatus::kSimulationError) outcome.message = environment.FailureMessage();
+  if (status == EpisodeStatus::kSimulationError || status == EpisodeStatus::kAborted) {
+    outcome.message = environment.FailureMessage();
+  }
   return outcome;
 }
 

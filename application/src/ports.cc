@@ -50,10 +50,43 @@ bool EnvironmentInfo::IsValid(std::string* error) const {
   return true;
 }
 
+void Environment::Configure() {
+  if (state_ != EnvironmentState::kUnconfigured) return;
+  DoConfigure();
+  state_ = EnvironmentState::kInactive;
+}
+
+void Environment::Activate() {
+  Configure();
+  if (state_ == EnvironmentState::kActive) return;
+  DoActivate();
+  state_ = EnvironmentState::kActive;
+}
+
+void Environment::Deactivate() noexcept {
+  if (state_ != EnvironmentState::kActive) return;
+  DoHalt();
+  DoDeactivate();
+  if (phase_ == Phase::kRunning) {
+    last_.status = EpisodeStatus::kAborted;
+    halted_ = true;
+    phase_ = Phase::kEnded;
+  }
+  state_ = EnvironmentState::kInactive;
+}
+
+void Environment::Halt() noexcept {
+  halt_requested_.store(true, std::memory_order_release);
+  DoHalt();
+}
+
 Observation Environment::Reset(std::uint64_t episode_seed) {
   // A Reset that throws leaves no episode running.
   phase_ = Phase::kNoEpisode;
   refused_command_ = false;
+  halted_ = false;
+  halt_requested_.store(false, std::memory_order_release);
+  Activate();
   std::string why;
   if (!info().IsValid(&why)) {
     throw InvalidArgument("Environment '" + info().name + "': invalid EnvironmentInfo: " + why);
@@ -72,7 +105,10 @@ Observation Environment::Reset(std::uint64_t episode_seed) {
 StepResult Environment::Step(const Eigen::Vector3d& v_object_ee) noexcept {
   if (phase_ == Phase::kNoEpisode) FailStepWithoutEpisode(info().name);
   if (phase_ == Phase::kEnded) return last_;
-  if (!v_object_ee.allFinite()) {
+  if (halt_requested_.load(std::memory_order_acquire)) {
+    halted_ = true;
+    last_.status = EpisodeStatus::kAborted;
+  } else if (!v_object_ee.allFinite()) {
     refused_command_ = true;
     refused_ = v_object_ee;
     last_.status = EpisodeStatus::kSimulationError;
@@ -84,12 +120,29 @@ StepResult Environment::Step(const Eigen::Vector3d& v_object_ee) noexcept {
 }
 
 std::string Environment::FailureMessage() const {
-  if (phase_ != Phase::kEnded || last_.status != EpisodeStatus::kSimulationError) return "";
+  if (phase_ != Phase::kEnded) return "";
+  if (last_.status != EpisodeStatus::kSimulationError && last_.status != EpisodeStatus::kAborted) {
+    return "";
+  }
+  if (halted_) return "halted: the episode was stopped by Environment::Halt or Deactivate";
   if (refused_command_) {
     return "non-finite velocity command (" + Precise(refused_.x()) + ", " +
            Precise(refused_.y()) + ", " + Precise(refused_.z()) + ") m/s";
   }
   return DoFailureMessage();
+}
+
+std::unique_ptr<Environment> EnvironmentFactory::Create(int cell) const {
+  if (cell < 0) {
+    throw InvalidArgument("EnvironmentFactory::Create: cell must be >= 0, got " +
+                          std::to_string(cell));
+  }
+  std::unique_ptr<Environment> environment = DoCreateForCell(cell);
+  if (!environment) {
+    throw InvalidArgument("EnvironmentFactory '" + info().name + "' made no environment");
+  }
+  environment->Activate();
+  return environment;
 }
 
 std::vector<Demonstration> DemoSource::Load() {

@@ -3,9 +3,13 @@
 /// The port through which a skill is executed: a simulated or real task that
 /// takes an end-effector velocity per control period and reports what it sees.
 ///
-/// The same port is implemented by the MuJoCo simulation and, later, by real
-/// robots; it speaks domain types only (Eigen vectors, std::chrono durations).
+/// The same port is implemented by the MuJoCo simulation and by real robots
+/// (over DDS); it speaks domain types only (Eigen vectors, std::chrono
+/// durations). Its lifecycle follows ros2_control's hardware interfaces:
+/// configure (connect and check), activate, episodes, deactivate, and a
+/// Halt() that any thread may call.
 
+#include <atomic>
 #include <chrono>
 #include <cstdint>
 #include <memory>
@@ -50,9 +54,17 @@ enum class EpisodeStatus {
   /// The simulation diverged or the device failed (not the policy's fault:
   /// an optimiser must not count it as a policy failure).
   kSimulationError,
+  /// The episode ended for a reason outside the policy and outside the
+  /// task: the robot was lost or faulted, it was halted (a stop request, a
+  /// watchdog), an operator aborted it, or the success sensor could not see.
+  /// Such an episode is stored with its reason, never counted as a success
+  /// or a failure, never told to an optimiser, and run again with the same
+  /// episode seed.
+  kAborted,
 };
 
-/// "running", "success", "horizon", "left_workspace", "simulation_error".
+/// "running", "success", "horizon", "left_workspace", "simulation_error",
+/// "aborted".
 std::string_view ToString(EpisodeStatus status);
 
 /// The result of one control period.
@@ -75,6 +87,14 @@ struct EnvironmentInfo {
   /// Physics steps per control period of a simulated task (from the model's
   /// timestep); 0 for a real device, which has none.
   int simulation_substeps = 0;
+  /// A person resets the scene before every episode (a real cell: close the
+  /// drawer); the episode runner asks the operator first.
+  bool scene_reset_by_operator = false;
+  /// A stop request halts a running episode at once, which then ends as
+  /// kAborted (a real robot must not finish an episode after Ctrl-C); when
+  /// false, running episodes finish first (a simulation, where they are
+  /// short and free).
+  bool halt_on_stop = false;
 
   /// True when the facts are usable: a name, horizon >= 1, a finite
   /// control period > 0, a finite threshold, a unit and substeps >= 0;
@@ -82,8 +102,24 @@ struct EnvironmentInfo {
   bool IsValid(std::string* error) const;
 };
 
+/// Where an environment stands in its lifecycle.
+enum class EnvironmentState {
+  /// Made, not connected.
+  kUnconfigured,
+  /// Connected and checked (the device answers, its parameters match);
+  /// commands nothing.
+  kInactive,
+  /// Ready for episodes.
+  kActive,
+};
+
 /// One episode at a time of one task. Not copyable or movable; one instance
 /// per thread (instances made by the same factory may run concurrently).
+///
+/// Lifecycle: Configure → Activate → (Reset, Step…)* → Deactivate. An
+/// EnvironmentFactory hands out environments already active; Reset
+/// configures and activates one that is not. Halt may be called from any
+/// thread at any time.
 ///
 /// The public methods keep the promises below for every implementation
 /// (tests/contracts/environment_contract.h checks them): Step runs DoStep
@@ -97,9 +133,35 @@ class Environment {
   Environment(Environment&&) = delete;
   Environment& operator=(Environment&&) = delete;
 
+  /// Connects to the task and checks it (a robot answers within its timeout
+  /// and reports the task, rate and horizon this side expects). Does nothing
+  /// when already configured. Not real-time.
+  /// @throws ExternalError (a subclass) naming what was looked for where;
+  ///         the environment stays unconfigured.
+  void Configure();
+
+  /// Makes a configured environment ready for episodes (configuring it
+  /// first when needed). Does nothing when already active.
+  /// @throws ExternalError as Configure, or when the device refuses.
+  void Activate();
+
+  /// Commands zero velocity and stops taking episodes; a running episode
+  /// ends as kAborted. Does nothing unless active. Never throws.
+  void Deactivate() noexcept;
+
+  /// Commands zero velocity at once and ends the running episode as
+  /// kAborted at its next Step (FailureMessage says it was halted, unless
+  /// the implementation knows better). Thread-safe, async-safe with respect
+  /// to Step, real-time safe: no allocation, no lock, never throws. A Halt
+  /// with no episode running affects nothing after the next Reset.
+  void Halt() noexcept;
+
+  EnvironmentState state() const { return state_; }
+
   /// Starts a new episode whose randomisation (object pose, start pose) is a
   /// function of `episode_seed` alone, and returns the first observation
-  /// (time 0). Not real-time: it may allocate.
+  /// (time 0). Not real-time: it may allocate, and on a real device it may
+  /// take seconds (the arm moves to the seed's start pose).
   /// @throws ExternalError (a subclass) when the task cannot be reset; no
   ///         episode is running afterwards (Step before the next successful
   ///         Reset is the programming error below).
@@ -110,9 +172,11 @@ class Environment {
 
   /// Commands the end-effector velocity `v_object_ee` (m/s, object frame) for
   /// one control period and returns what the task then reports; the
-  /// observation's time advances by info().control_period. Real-time safe:
-  /// no allocation, never throws. A non-finite command ends the episode with
-  /// kSimulationError (FailureMessage names the command). Once an episode has
+  /// observation's time advances by info().control_period (on a real device:
+  /// by the robot's stamps, about one period). Real-time safe: no
+  /// allocation, never throws. A non-finite command ends the episode with
+  /// kSimulationError (FailureMessage names the command); after Halt it ends
+  /// with kAborted without commanding anything. Once an episode has
   /// ended, further steps change nothing and return its final observation
   /// and status. An idle episode ends with kHorizon after exactly
   /// info().horizon steps.
@@ -123,8 +187,8 @@ class Environment {
   /// successful Reset".
   StepResult Step(const Eigen::Vector3d& v_object_ee) noexcept;
 
-  /// Why the last episode ended with kSimulationError; empty when it did not
-  /// (or no episode ran).
+  /// Why the last episode ended with kSimulationError or kAborted; empty
+  /// when it ended otherwise (or no episode ran).
   std::string FailureMessage() const;
 
   const EnvironmentInfo& info() const { return DoInfo(); }
@@ -136,17 +200,31 @@ class Environment {
   // Where the current episode stands, as the port sees it.
   enum class Phase { kNoEpisode, kRunning, kEnded };
 
-  // Called only by Reset.
+  // Called only by Configure / Activate / Deactivate, in that lifecycle
+  // order; the defaults (a simulation) do nothing.
+  virtual void DoConfigure() {}
+  virtual void DoActivate() {}
+  virtual void DoDeactivate() noexcept {}
+  // Called by Halt from any thread, possibly while DoStep runs: must command
+  // zero velocity without allocating or locking. The default does nothing
+  // (a simulation moves only inside DoStep).
+  virtual void DoHalt() noexcept {}
+  // Called only by Reset, on an active environment.
   virtual Observation DoReset(std::uint64_t episode_seed) = 0;
   // Called only while an episode runs (after a successful DoReset, until a
   // result other than kRunning), with a finite command.
   virtual StepResult DoStep(const Eigen::Vector3d& v_object_ee) noexcept = 0;
-  // Called only when the episode ended with kSimulationError that DoStep
-  // reported; must then say why (non-empty).
+  // Called only when the episode ended with kSimulationError or kAborted
+  // that DoStep reported; must then say why (non-empty).
   virtual std::string DoFailureMessage() const = 0;
   virtual const EnvironmentInfo& DoInfo() const = 0;
 
+  EnvironmentState state_ = EnvironmentState::kUnconfigured;
   Phase phase_ = Phase::kNoEpisode;
+  // Set by Halt (any thread), cleared by Reset.
+  std::atomic<bool> halt_requested_{false};
+  // The running episode ended because of Halt (or Deactivate).
+  bool halted_ = false;
   StepResult last_;  // the latest result (the final one once the episode ended)
   // The command the port refused, when a non-finite one ended the episode.
   bool refused_command_ = false;
@@ -163,9 +241,22 @@ class EnvironmentFactory {
   EnvironmentFactory(EnvironmentFactory&&) = delete;
   EnvironmentFactory& operator=(EnvironmentFactory&&) = delete;
 
-  /// A fresh environment.
-  /// @throws ExternalError (a subclass) when it cannot be made.
-  std::unique_ptr<Environment> Create() const { return DoCreate(); }
+  /// A fresh environment, configured and active.
+  /// @throws ExternalError (a subclass) when it cannot be made, configured
+  ///         or activated.
+  std::unique_ptr<Environment> Create() const { return Create(0); }
+
+  /// The environment of `cell` (0 ≤ cell): a factory of several robot cells
+  /// serves cell % cells(); one of a simulation ignores it. Configured and
+  /// active. @throws as Create().
+  std::unique_ptr<Environment> Create(int cell) const;
+
+  /// How many distinct cells (robots) the factory serves; 0 when any number
+  /// of environments may run at once (a simulation).
+  int cells() const { return DoCells(); }
+
+  /// The name of `cell` for messages ("robot ns1"); empty for a simulation.
+  std::string CellName(int cell) const { return DoCellName(cell); }
 
   const EnvironmentInfo& info() const { return DoInfo(); }
 
@@ -173,7 +264,11 @@ class EnvironmentFactory {
   EnvironmentFactory() = default;
 
  private:
+  // Called only by Create, with cell >= 0. The default ignores the cell.
+  virtual std::unique_ptr<Environment> DoCreateForCell(int /*cell*/) const { return DoCreate(); }
   virtual std::unique_ptr<Environment> DoCreate() const = 0;
+  virtual int DoCells() const { return 0; }
+  virtual std::string DoCellName(int /*cell*/) const { return ""; }
   virtual const EnvironmentInfo& DoInfo() const = 0;
 };
 
