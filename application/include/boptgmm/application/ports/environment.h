@@ -151,9 +151,10 @@ class Environment {
 
   /// Commands zero velocity at once and ends the running episode as
   /// kAborted at its next Step (FailureMessage says it was halted, unless
-  /// the implementation knows better). Thread-safe, async-safe with respect
-  /// to Step, real-time safe: no allocation, no lock, never throws. A Halt
-  /// with no episode running affects nothing after the next Reset.
+  /// the implementation knows better). Thread-safe (any thread, also while
+  /// Step runs), returns promptly and never throws; not for signal handlers
+  /// (a device's write may take a lock). A Halt with no episode running
+  /// affects nothing after the next Reset.
   void Halt() noexcept;
 
   EnvironmentState state() const { return state_; }
@@ -206,7 +207,7 @@ class Environment {
   virtual void DoActivate() {}
   virtual void DoDeactivate() noexcept {}
   // Called by Halt from any thread, possibly while DoStep runs: must command
-  // zero velocity without allocating or locking. The default does nothing
+  // zero velocity at once and make a blocked DoStep return. The default does nothing
   // (a simulation moves only inside DoStep).
   virtual void DoHalt() noexcept {}
   // Called only by Reset, on an active environment.
