@@ -8,3 +8,6 @@ boptgmm_add_test(test_adapters_report SOURCES test_report_formats.cc LIBS boptgm
 # The SQLite trial store; the suite also opens raw connections to set up damaged files.
 find_package(SQLite3 REQUIRED)
 boptgmm_add_test(test_adapters_sqlite SOURCES test_sqlite_store.cc LIBS boptgmm::adapter_sqlite SQLite::SQLite3)
+# The DDS robot protocol: entity layer and robot server against an in-test raw-DDS peer.
+boptgmm_add_test(test_adapters_dds SOURCES test_dds_server.cc
+  LIBS boptgmm::adapter_dds boptgmm_dds_internal boptgmm::adapter_mujoco boptgmm::infrastructure)
