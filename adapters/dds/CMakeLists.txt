@@ -39,3 +39,6 @@ target_include_directories(boptgmm_adapter_dds PUBLIC $<BUILD_INTERFACE:${CMAKE_
 target_link_libraries(boptgmm_adapter_dds PUBLIC boptgmm::application
                       PRIVATE boptgmm_dds_internal CycloneDDS::ddsc)
 boptgmm_layer_options(boptgmm_adapter_dds)
+
+# The optimiser side (dds_robot.h): the Environment of a robot cell over DDS.
+target_sources(boptgmm_adapter_dds PRIVATE src/dds_environment.cc)

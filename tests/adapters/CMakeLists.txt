@@ -11,3 +11,7 @@ boptgmm_add_test(test_adapters_sqlite SOURCES test_sqlite_store.cc LIBS boptgmm:
 # The DDS robot protocol: entity layer and robot server against an in-test raw-DDS peer.
 boptgmm_add_test(test_adapters_dds SOURCES test_dds_server.cc
   LIBS boptgmm::adapter_dds boptgmm_dds_internal boptgmm::adapter_mujoco boptgmm::infrastructure)
+# The DDS robot protocol, optimiser side: the Environment over DDS against an
+# in-test scripted robot (dds_test_robot.h).
+boptgmm_add_test(test_adapters_dds_client SOURCES test_dds_environment.cc
+  LIBS boptgmm::adapter_dds boptgmm_dds_internal boptgmm_allocation_counter)
