@@ -35,3 +35,7 @@ target_link_libraries(bopt-gmm PRIVATE boptgmm::adapter_sqlite boptgmm::componen
 # The runs and report commands: read-only over the SQLite store, rendered by the report adapter.
 target_sources(bopt-gmm PRIVATE src/report_commands.cc)
 target_link_libraries(bopt-gmm PRIVATE boptgmm::adapter_report boptgmm::adapter_sqlite)
+# The robot choice (--robot mujoco|dds) of optimize, resume and evaluate:
+# robots over Cyclone DDS through the DDS adapter.
+target_sources(bopt-gmm PRIVATE src/robot_options.cc)
+target_link_libraries(bopt-gmm PRIVATE boptgmm::adapter_dds)

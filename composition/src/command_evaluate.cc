@@ -12,6 +12,7 @@
 #include "boptgmm/infrastructure/atomic_file.h"
 #include "cli.h"
 #include "optimize_commands.h"
+#include "robot_options.h"
 #include "boptgmm/infrastructure/thread_pool_executor.h"
 #include "simulation_commands.h"
 
@@ -51,6 +52,7 @@ po::options_description Options() {
        "MJCF model to load instead of the shipped one")
       ("format", po::value<std::string>()->value_name("FMT")->default_value("text"),
        "text or json");
+  AddRobotOptions(options);
   return options;
 }
 
@@ -63,10 +65,12 @@ int RunEvaluate(int argc, char** argv) {
     Logger log(std::cerr, in.log_level);
     const int episodes = Get<int>(in, "episodes");
     if (episodes < 1) throw UsageError("--episodes must be >= 1, got " + std::to_string(episodes));
-    const int threads = Get<int>(in, "threads");
+    int threads = Get<int>(in, "threads");
     if (const std::string error = ThreadPoolWorkersError(threads); !error.empty()) {
       throw UsageError("--threads " + error);
     }
+    const RobotChoice robot = ReadRobotOptions(in);
+    if (robot.Cells() > 0) threads = robot.Cells();  // one worker per robot cell
     const std::uint64_t seed = ParseSeed(Get<std::string>(in, "seed"), "--seed");
     const bool json = IsJsonFormat(Get<std::string>(in, "format"));
 
@@ -113,7 +117,7 @@ int RunEvaluate(int argc, char** argv) {
                                   : MakeJsonPolicyStore({.path = Get<std::string>(in, "policy")})
                                         ->Load()
                                         .gmm);
-    const auto factory = MakeMujocoEnvironmentFactory(config);
+    const auto factory = MakeEnvironmentFactory(robot, config);
     ThreadPoolExecutor executor(threads);
 
     const EvaluationSummary summary = EvaluatePolicy(

@@ -137,16 +137,17 @@ void AddComponents(ComponentGraph& graph, Wiring& w, Plan& plan) {
               }
             },
             [&] { w.store.reset(); });
-  graph.Add("environment:mujoco", {"logger", "trial-store:sqlite"},
+  const std::string environment = EnvironmentComponent(plan.robot);
+  graph.Add(environment, {"logger", "trial-store:sqlite"},
             [&] {
               w.environment_config.task = DefaultTaskParameters(plan.task);
               w.environment_config.model_path = plan.model_path;
-              w.environments = MakeMujocoEnvironmentFactory(w.environment_config);
+              w.environments = MakeEnvironmentFactory(plan.robot, w.environment_config);
             },
             [&] { w.environments.reset(); });
   graph.Add("thread-pool", {}, [&] { w.executor = std::make_unique<ThreadPoolExecutor>(plan.threads); },
             [&] { w.executor.reset(); });
-  graph.Add("base-policy", {"logger", "environment:mujoco"},
+  graph.Add("base-policy", {"logger", environment},
             [&] {
               if (plan.NeedsDemonstrations() || !plan.resume) {
                 w.base = MakeBasePolicy(plan, w.environment_config, *w.environments, *w.log);
@@ -159,7 +160,7 @@ void AddComponents(ComponentGraph& graph, Wiring& w, Plan& plan) {
                   std::cerr, ConsoleProgressOptions{.interactive = isatty(STDERR_FILENO) == 1});
             },
             [&] { w.progress.reset(); });
-  graph.Add("optimize", {"trial-store:sqlite", "environment:mujoco", "thread-pool", "clock",
+  graph.Add("optimize", {"trial-store:sqlite", environment, "thread-pool", "clock",
                          "signal-handler", "progress", "base-policy"},
             [&] {
               w.use_case = std::make_unique<OptimizeRun>(OptimizePorts{

@@ -82,6 +82,7 @@ void AddRunOptions(po::options_description& options) {
        "SQLite synchronous mode: full (every episode survives a power cut) or normal")
       ("format", po::value<std::string>()->value_name("FMT")->default_value("text"),
        "final summary as text or json");
+  AddRobotOptions(options);
 }
 
 po::options_description OptimizeOptions() {
@@ -134,6 +135,9 @@ void ReadRunOptions(const Invocation& in, Plan* plan) {
   plan->synchronous = synchronous == "full" ? SqliteTrialStoreOptions::Synchronous::kFull
                                             : SqliteTrialStoreOptions::Synchronous::kNormal;
   plan->json = IsJsonFormat(Get<std::string>(in, "format"));
+  plan->robot = ReadRobotOptions(in);
+  // One worker per robot cell: a cell runs one episode at a time.
+  if (plan->robot.Cells() > 0) plan->threads = plan->robot.Cells();
   plan->command_line = in.command_line;
   plan->log_level = in.log_level;
 }

@@ -17,6 +17,7 @@
 #include "boptgmm/domain/gmm.h"
 #include "boptgmm/infrastructure/log.h"
 #include "cli.h"
+#include "robot_options.h"
 
 namespace boptgmm::cli {
 
@@ -25,7 +26,8 @@ namespace boptgmm::cli {
 po::options_description OptimizeOptions();
 /// The flags of `resume`: --run and the run options.
 po::options_description ResumeOptions();
-/// --db, --threads, --synchronous and --format, shared by optimize and resume.
+/// --db, --threads, --synchronous, --format and the robot options
+/// (robot_options.h), shared by optimize and resume.
 void AddRunOptions(po::options_description& options);
 
 /// The calibrated demonstration seed of each task (docs/tasks.md).
@@ -39,6 +41,8 @@ struct Plan {
   std::string db = "runs.db";
   SqliteTrialStoreOptions::Synchronous synchronous = SqliteTrialStoreOptions::Synchronous::kFull;
   int threads = 0;
+  // Where episodes run; a run option like threads, never stored.
+  RobotChoice robot;
   bool json = false;
   bool resume = false;
   std::string run;
@@ -61,7 +65,7 @@ struct Plan {
   RunConfiguration Extra() const;
 };
 
-/// Fills the run options (--db, --threads, --synchronous, --format) of a plan.
+/// Fills the run options (--db, --threads, --synchronous, --format, the robot) of a plan.
 /// @throws UsageError naming the flag for a value out of range.
 void ReadRunOptions(const Invocation& in, Plan* plan);
 
