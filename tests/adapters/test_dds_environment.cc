@@ -186,6 +186,16 @@ TEST_CASE("DDS Configure: a robot_status of another type is a type mismatch nami
   CHECK_THAT(message, Contains("'boptgmm_msgs::msg::dds_::RobotStatus_'"));
 }
 
+// The robot's newest command once a zero one arrived, or after 5 s (the
+// zero twist travels on its own; no timing is asserted).
+double NewestCommandX(const TestRobot& robot) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
+  while (robot.last_command_x() != 0.0 && std::chrono::steady_clock::now() < until) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  return robot.last_command_x();
+}
+
 // Runs an episode of a constant command until it ends (at most 100 steps).
 StepResult RunOut(Environment& environment, std::uint64_t seed, int* steps) {
   environment.Reset(seed);
@@ -238,11 +248,7 @@ TEST_CASE("DDS episodes are aborted, with a message saying why, and zero velocit
       CHECK(steps == c.steps);
     }
     // Halt's zero twist reached the robot.
-    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(5);
-    while (robot.last_command_x() != 0.0 && std::chrono::steady_clock::now() < until) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    CHECK(robot.last_command_x() == 0.0);
+    CHECK(NewestCommandX(robot) == 0.0);
     ++domain;
   }
 }
@@ -279,7 +285,7 @@ TEST_CASE("DDS: Halt from another thread wakes a Step blocked on a silent robot"
   CHECK_THAT(environment->FailureMessage(),
              Contains("halted: Environment::Halt (a stop request or a watchdog) while waiting "
                       "for robot cell1's state after step 2"));
-  CHECK(robot.last_command_x() == 0.0);
+  CHECK(NewestCommandX(robot) == 0.0);
   // The next episode runs normally.
   environment->Reset(4);
   CHECK(environment->Step(Eigen::Vector3d(0.02, 0.0, 0.0)).status == EpisodeStatus::kRunning);

@@ -344,6 +344,10 @@ class DdsEnvironment final : public Environment {
 
   StepResult DoStep(const Eigen::Vector3d& v_object_ee) noexcept override {
     Entities& e = *entities_;
+    // A fault reported while the state kept coming (so no wait ran) still
+    // ends the episode before the next command.
+    TakeRobotStatus();
+    if (fault_seen_ || lost_seen_) return Abort();
     twist_.header.stamp = dds::ToStamp(answered_stamp_.load(std::memory_order_relaxed));
     twist_.twist.linear.x = v_object_ee.x();
     twist_.twist.linear.y = v_object_ee.y();
