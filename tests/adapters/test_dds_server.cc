@@ -4,12 +4,20 @@
 // in-process environment, refused resets, fault status, the real-time
 // watchdog and stamps that never go back.
 
+#include <atomic>
 #include <chrono>
+#include <cmath>
+#include <cstring>
+#include <exception>
+#include <memory>
+#include <optional>
 #include <string>
 #include <thread>
 
 #include <catch2/catch.hpp>
 
+#include "boptgmm/adapters/dds/dds_robot_server.h"
+#include "boptgmm/adapters/mujoco/mujoco_tasks.h"
 #include "boptgmm/domain/errors.h"
 #include "dds_entities.h"
 
@@ -17,6 +25,294 @@ namespace boptgmm {
 namespace {
 
 using Clock = std::chrono::steady_clock;
+constexpr auto kTimeout = std::chrono::seconds(30);
+
+std::unique_ptr<EnvironmentFactory> FactoryFor(const std::string& task) {
+  MujocoEnvironmentConfig config;
+  config.task = DefaultTaskParameters(task);
+  return MakeMujocoEnvironmentFactory(config);
+}
+
+class FlagStop final : public StopRequest {
+ public:
+  void Request() { flag_ = true; }
+
+ private:
+  bool DoRequested() const noexcept override { return flag_.load(); }
+  std::atomic<bool> flag_{false};
+};
+
+// ServeEnvironmentOverDds on its own thread with a fresh environment of
+// `task`; stops and joins on destruction.
+class ServerThread {
+ public:
+  ServerThread(DdsRobotServerConfig config, const std::string& task)
+      : config_(std::move(config)), factory_(FactoryFor(task)), environment_(factory_->Create()) {
+    thread_ = std::thread([this] {
+      try {
+        summary_ = ServeEnvironmentOverDds(config_, *environment_, stop_, [this] { ready_ = true; });
+      } catch (...) {
+        error_ = std::current_exception();
+        ready_ = true;
+      }
+    });
+    const auto deadline = Clock::now() + kTimeout;
+    while (!ready_ && Clock::now() < deadline) std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    if (error_) std::rethrow_exception(error_);
+    REQUIRE(ready_);
+  }
+  ~ServerThread() { Stop(); }
+
+  DdsRobotServerSummary Stop() {
+    if (thread_.joinable()) {
+      stop_.Request();
+      thread_.join();
+    }
+    return summary_;
+  }
+
+ private:
+  DdsRobotServerConfig config_;
+  std::unique_ptr<EnvironmentFactory> factory_;
+  std::unique_ptr<Environment> environment_;
+  FlagStop stop_;
+  std::atomic<bool> ready_{false};
+  std::exception_ptr error_;
+  DdsRobotServerSummary summary_;
+  std::thread thread_;
+};
+
+DdsRobotServerConfig ServerConfig(int domain, const std::string& robot_namespace,
+                                  DdsRobotMode mode) {
+  DdsRobotServerConfig config;
+  config.domain_id = domain;
+  config.robot_namespace = robot_namespace;
+  config.mode = mode;
+  config.dds_config = dds::LoopbackConfig();
+  return config;
+}
+
+// One state sample as the three state topics carried it.
+struct Sample {
+  std::int64_t stamp_ns = 0;
+  std::uint64_t seed = 0;
+  std::uint32_t step = 0;
+  Observation observation;
+  std::uint8_t status = 0;
+  std::string message;
+  std::string pose_frame, wrench_frame;
+};
+
+struct Reply {
+  std::uint64_t request_id = 0;
+  bool accepted = false;
+  std::string message;
+  Eigen::Vector3d start = Eigen::Vector3d::Zero();
+  std::int64_t first_stamp_ns = 0;
+};
+
+struct Status {
+  std::uint32_t protocol_version = 0;
+  std::uint8_t state = 255;
+  std::string fault, task, progress_unit;
+  double control_rate_hz = 0.0, success_threshold = 0.0;
+  std::uint32_t horizon = 0;
+  std::uint8_t mode = 255;
+};
+
+// The optimiser's end of the protocol, raw: what a client written from
+// docs/robots.md would do, with the entity layer and generated types.
+class Peer {
+ public:
+  Peer(int domain, const std::string& robot_namespace)
+      : participant_(domain, dds::LoopbackConfig()),
+        cmd_topic_(Make(geometry_msgs_msg_dds__TwistStamped__desc, robot_namespace, "cmd_twist", dds::CommandQos())),
+        pose_topic_(Make(geometry_msgs_msg_dds__PoseStamped__desc, robot_namespace, "ee_pose", dds::StateQos())),
+        wrench_topic_(Make(geometry_msgs_msg_dds__WrenchStamped__desc, robot_namespace, "wrench", dds::StateQos())),
+        state_topic_(Make(boptgmm_msgs_msg_dds__EpisodeState__desc, robot_namespace, "episode_state", dds::StateQos())),
+        request_topic_(Make(boptgmm_msgs_msg_dds__ResetRequest__desc, robot_namespace, "reset_request", dds::ControlQos())),
+        reply_topic_(Make(boptgmm_msgs_msg_dds__ResetReply__desc, robot_namespace, "reset_reply", dds::ControlQos())),
+        status_topic_(Make(boptgmm_msgs_msg_dds__RobotStatus__desc, robot_namespace, "robot_status", dds::StatusQos())),
+        heartbeat_topic_(Make(boptgmm_msgs_msg_dds__Heartbeat__desc, robot_namespace, "heartbeat", dds::HeartbeatQos())),
+        fault_topic_(Make(boptgmm_msgs_msg_dds__FaultInjection__desc, robot_namespace, "fault_injection", dds::ControlQos())),
+        cmd_writer_(participant_, cmd_topic_, dds::CommandQos()),
+        request_writer_(participant_, request_topic_, dds::ControlQos()),
+        fault_writer_(participant_, fault_topic_, dds::ControlQos()),
+        pose_reader_(participant_, pose_topic_, dds::StateQos()),
+        wrench_reader_(participant_, wrench_topic_, dds::StateQos()),
+        state_reader_(participant_, state_topic_, dds::StateQos()),
+        reply_reader_(participant_, reply_topic_, dds::ControlQos()),
+        status_reader_(participant_, status_topic_, dds::StatusQos()) {}
+
+  // Writes the request until its reply arrives (the robot answers a
+  // repeated request id with the same reply and does not reset twice).
+  Reply Reset(std::uint64_t request_id, std::uint64_t seed, const std::string& task) {
+    boptgmm_msgs_msg_dds__ResetRequest_ request{};
+    request.request_id = request_id;
+    request.episode_seed = seed;
+    request.task = const_cast<char*>(task.c_str());
+    dds::OwnedSample<boptgmm_msgs_msg_dds__ResetReply_> got(boptgmm_msgs_msg_dds__ResetReply__desc);
+    const auto deadline = Clock::now() + kTimeout;
+    auto next_write = Clock::now();
+    while (Clock::now() < deadline) {
+      if (Clock::now() >= next_write) {
+        REQUIRE(request_writer_.Write(&request) == DDS_RETCODE_OK);
+        next_write = Clock::now() + std::chrono::milliseconds(200);
+      }
+      while (reply_reader_.Take(&got.value()) == 1) {
+        const auto& r = got.value();
+        if (r.request_id != request_id) continue;
+        Reply reply;
+        reply.request_id = r.request_id;
+        reply.accepted = r.accepted;
+        reply.message = r.message;
+        reply.start = {r.start_position_object.x, r.start_position_object.y, r.start_position_object.z};
+        reply.first_stamp_ns = dds::ToNanoseconds(r.first_stamp);
+        return reply;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    FAIL("no reset reply within the timeout");
+    return {};
+  }
+
+  // The next complete sample (three topics, equal stamps) whose stamp is
+  // newer than `after_ns`.
+  Sample Next(std::int64_t after_ns) {
+    const auto deadline = Clock::now() + kTimeout;
+    while (Clock::now() < deadline) {
+      Poll();
+      if (pose_.stamp_ns > after_ns && pose_.stamp_ns == wrench_stamp_ &&
+          pose_.stamp_ns == state_stamp_) {
+        return pose_;
+      }
+      std::this_thread::sleep_for(std::chrono::microseconds(200));
+    }
+    FAIL("no state sample newer than " << after_ns << " within the timeout");
+    return {};
+  }
+
+  void Command(std::int64_t stamp_ns, const Eigen::Vector3d& v) {
+    geometry_msgs_msg_dds__TwistStamped_ command{};
+    command.header.stamp = dds::ToStamp(stamp_ns);
+    command.header.frame_id = const_cast<char*>("object");
+    command.twist.linear = {v.x(), v.y(), v.z()};
+    REQUIRE(cmd_writer_.Write(&command) == DDS_RETCODE_OK);
+  }
+
+  void Inject(RobotFaultKind kind, std::uint32_t duration_ms, std::uint32_t after_steps,
+              const std::string& message) {
+    boptgmm_msgs_msg_dds__FaultInjection_ fault{};
+    fault.kind = static_cast<std::uint8_t>(kind);
+    fault.duration_ms = duration_ms;
+    fault.after_steps = after_steps;
+    fault.message = const_cast<char*>(message.c_str());
+    REQUIRE(fault_writer_.Write(&fault) == DDS_RETCODE_OK);
+  }
+
+  // Waits until a robot_status sample satisfies `accept`.
+  template <typename Predicate>
+  Status WaitStatus(Predicate accept) {
+    dds::OwnedSample<boptgmm_msgs_msg_dds__RobotStatus_> got(boptgmm_msgs_msg_dds__RobotStatus__desc);
+    const auto deadline = Clock::now() + kTimeout;
+    while (Clock::now() < deadline) {
+      while (status_reader_.Take(&got.value()) == 1) {
+        const auto& s = got.value();
+        Status status{s.protocol_version, s.state, s.fault, s.task, s.progress_unit,
+                      s.control_rate_hz, s.success_threshold, s.horizon, s.mode};
+        if (accept(status)) return status;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(2));
+    }
+    FAIL("no robot_status sample as expected within the timeout");
+    return {};
+  }
+
+  void StartHeartbeat() {
+    heartbeat_writer_ = std::make_unique<dds::Writer>(participant_, heartbeat_topic_, dds::HeartbeatQos());
+    boptgmm_msgs_msg_dds__Heartbeat_ beat{};
+    beat.controller = const_cast<char*>("test peer");
+    REQUIRE(heartbeat_writer_->Write(&beat) == DDS_RETCODE_OK);
+  }
+  void StopHeartbeat() { heartbeat_writer_.reset(); }
+
+ private:
+  dds::Topic Make(const dds_topic_descriptor_t& descriptor, const std::string& robot_namespace,
+                  const char* name, const dds::Qos& qos) {
+    return dds::Topic(participant_, descriptor, dds::TopicName(robot_namespace, name), qos);
+  }
+
+  void Poll() {
+    dds::OwnedSample<geometry_msgs_msg_dds__PoseStamped_> pose(geometry_msgs_msg_dds__PoseStamped__desc);
+    while (pose_reader_.Take(&pose.value()) == 1) {
+      const auto& p = pose.value();
+      pose_.stamp_ns = dds::ToNanoseconds(p.header.stamp);
+      pose_.pose_frame = p.header.frame_id;
+      pose_.observation.p_object_ee = {p.pose.position.x, p.pose.position.y, p.pose.position.z};
+    }
+    dds::OwnedSample<geometry_msgs_msg_dds__WrenchStamped_> wrench(geometry_msgs_msg_dds__WrenchStamped__desc);
+    while (wrench_reader_.Take(&wrench.value()) == 1) {
+      const auto& w = wrench.value();
+      wrench_stamp_ = dds::ToNanoseconds(w.header.stamp);
+      pose_.wrench_frame = w.header.frame_id;
+      pose_.observation.f_world_wrist = {w.wrench.force.x, w.wrench.force.y, w.wrench.force.z};
+      pose_.observation.tau_world_wrist = {w.wrench.torque.x, w.wrench.torque.y, w.wrench.torque.z};
+    }
+    dds::OwnedSample<boptgmm_msgs_msg_dds__EpisodeState_> state(boptgmm_msgs_msg_dds__EpisodeState__desc);
+    while (state_reader_.Take(&state.value()) == 1) {
+      const auto& e = state.value();
+      state_stamp_ = dds::ToNanoseconds(e.header.stamp);
+      pose_.seed = e.episode_seed;
+      pose_.step = e.step;
+      pose_.observation.object_joint = e.progress;
+      pose_.observation.object_joint_velocity = e.progress_velocity;
+      pose_.observation.auxiliary_joint = e.auxiliary;
+      pose_.observation.p_world_ee = {e.ee_position_world.x, e.ee_position_world.y, e.ee_position_world.z};
+      pose_.observation.time = std::chrono::duration<double>(e.step / 30.0);
+      pose_.status = e.status;
+      pose_.message = e.message;
+    }
+  }
+
+  dds::Participant participant_;
+  dds::Topic cmd_topic_, pose_topic_, wrench_topic_, state_topic_, request_topic_, reply_topic_,
+      status_topic_, heartbeat_topic_, fault_topic_;
+  dds::Writer cmd_writer_, request_writer_, fault_writer_;
+  dds::Reader pose_reader_, wrench_reader_, state_reader_, reply_reader_, status_reader_;
+  std::unique_ptr<dds::Writer> heartbeat_writer_;
+  Sample pose_;  // the newest of each topic, merged
+  std::int64_t wrench_stamp_ = -1, state_stamp_ = -1;
+};
+
+// Bitwise equality of two doubles (NaN payloads too), so a test fails on
+// the last bit.
+bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
+
+bool SameBits(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return SameBits(a.x(), b.x()) && SameBits(a.y(), b.y()) && SameBits(a.z(), b.z());
+}
+
+void CheckSameObservation(const Observation& dds, const Observation& in_process) {
+  CHECK(SameBits(dds.p_object_ee, in_process.p_object_ee));
+  CHECK(SameBits(dds.p_world_ee, in_process.p_world_ee));
+  CHECK(SameBits(dds.f_world_wrist, in_process.f_world_wrist));
+  CHECK(SameBits(dds.tau_world_wrist, in_process.tau_world_wrist));
+  CHECK(SameBits(dds.object_joint, in_process.object_joint));
+  CHECK(SameBits(dds.object_joint_velocity, in_process.object_joint_velocity));
+  CHECK(SameBits(dds.auxiliary_joint, in_process.auxiliary_joint));
+}
+
+std::uint8_t Code(EpisodeStatus status) {
+  switch (status) {
+    case EpisodeStatus::kRunning: return 0;
+    case EpisodeStatus::kSuccess: return 1;
+    case EpisodeStatus::kHorizon: return 2;
+    case EpisodeStatus::kLeftWorkspace: return 3;
+    case EpisodeStatus::kSimulationError: return 4;
+    case EpisodeStatus::kAborted: return 5;
+  }
+  return 255;
+}
 
 TEST_CASE("robot namespaces follow the ROS 2 rules and map to rt/ topic names",
           "[adapters][dds]") {
@@ -89,6 +385,189 @@ TEST_CASE("a participant on a loopback domain writes and takes a sample, and its
   CHECK_THROWS_AS(dds::Participant(233, ""), InvalidArgument);
   CHECK_THROWS_WITH(dds::Participant(41, "<CycloneDDS><Domain><Nonsense/></Domain></CycloneDDS>"),
                     Catch::Contains("cannot create the DDS domain"));
+}
+
+TEST_CASE("a lock-step robot server steps bit for bit as the in-process environment, "
+          "and its stamps never go back across episodes",
+          "[adapters][dds]") {
+  ServerThread server(ServerConfig(42, "lab/cell1", DdsRobotMode::kLockStep), "drawer");
+  Peer peer(42, "lab/cell1");
+  const Status status = peer.WaitStatus([](const Status& s) { return s.state == 0; });
+  CHECK(status.protocol_version == 1u);
+  CHECK(status.task == "drawer");
+  CHECK(status.mode == 1);
+  CHECK(status.horizon == 600u);
+  CHECK(status.control_rate_hz == 30.0);
+  CHECK(status.progress_unit == "m");
+
+  const auto reference_factory = FactoryFor("drawer");
+  const auto reference = reference_factory->Create();
+  const std::unique_ptr<EpisodeController> demonstrator =
+      MakeScriptedDemonstrator(DefaultTaskParameters("drawer"));
+  const std::int64_t period_ns = 33'333'333;  // round(1e9 / 30)
+  std::int64_t last_stamp = 0;
+  std::uint64_t total_steps = 0;
+  for (const std::uint64_t seed : {11ull, 12ull}) {
+    const Reply reply = peer.Reset(seed, seed, "drawer");
+    REQUIRE(reply.accepted);
+    CHECK(reply.message.empty());
+    CHECK(reply.first_stamp_ns > last_stamp);  // never back, across episodes too
+    const Observation first = reference->Reset(seed);
+    CHECK(SameBits(reply.start, first.p_object_ee));
+    Sample sample = peer.Next(last_stamp);
+    CHECK(sample.stamp_ns == reply.first_stamp_ns);
+    CHECK(sample.step == 0u);
+    CHECK(sample.seed == seed);
+    CHECK(sample.pose_frame == "object");
+    CHECK(sample.wrench_frame == "world");
+    CheckSameObservation(sample.observation, first);
+    demonstrator->Begin(seed, sample.observation);
+    StepResult expected{first, EpisodeStatus::kRunning};
+    while (sample.status == 0) {
+      const Eigen::Vector3d v = demonstrator->Command(sample.observation);
+      expected = reference->Step(v);
+      peer.Command(sample.stamp_ns, v);
+      const Sample next = peer.Next(sample.stamp_ns);
+      REQUIRE(next.step == sample.step + 1);
+      CHECK(next.stamp_ns == reply.first_stamp_ns + next.step * period_ns);
+      CheckSameObservation(next.observation, expected.observation);
+      REQUIRE(next.status == Code(expected.status));
+      sample = next;
+      ++total_steps;
+    }
+    CHECK(sample.status == 1);  // the demonstrator opens the drawer
+    last_stamp = sample.stamp_ns;
+  }
+  // A reset in the middle of an episode starts later than its last sample.
+  const Reply third = peer.Reset(3, 13, "drawer");
+  REQUIRE(third.accepted);
+  Sample sample = peer.Next(last_stamp);
+  peer.Command(sample.stamp_ns, Eigen::Vector3d(0.0, 0.0, 0.01));
+  sample = peer.Next(sample.stamp_ns);
+  peer.Command(sample.stamp_ns - 1, Eigen::Vector3d(0.0, 0.0, 0.01));  // not the newest stamp: ignored
+  const Reply fourth = peer.Reset(4, 14, "drawer");
+  REQUIRE(fourth.accepted);
+  CHECK(fourth.first_stamp_ns > sample.stamp_ns);
+  CHECK(peer.Next(sample.stamp_ns).step == 0u);
+  const DdsRobotServerSummary summary = server.Stop();
+  CHECK(summary.resets_accepted == 4u);
+  CHECK(summary.steps == total_steps + 1);
+  CHECK(summary.commands_ignored == 1u);
+}
+
+TEST_CASE("a reset for another task is refused with the reason", "[adapters][dds]") {
+  ServerThread server(ServerConfig(43, "cell", DdsRobotMode::kLockStep), "hatch");
+  Peer peer(43, "cell");
+  const Reply reply = peer.Reset(1, 5, "drawer");
+  CHECK_FALSE(reply.accepted);
+  CHECK(reply.message == "this robot serves task 'hatch', not 'drawer'");
+  CHECK(peer.Reset(2, 5, "hatch").accepted);
+  const DdsRobotServerSummary summary = server.Stop();
+  CHECK(summary.resets_refused == 1u);
+  CHECK(summary.resets_accepted == 1u);
+}
+
+TEST_CASE("an injected fault status shows in robot_status, aborts the episode and refuses resets "
+          "until cleared",
+          "[adapters][dds]") {
+  ServerThread server(ServerConfig(44, "cell", DdsRobotMode::kLockStep), "hatch");
+  Peer peer(44, "cell");
+  REQUIRE(peer.Reset(1, 5, "hatch").accepted);
+  Sample sample = peer.Next(0);
+  peer.Command(sample.stamp_ns, Eigen::Vector3d(0.01, 0.0, 0.0));
+  sample = peer.Next(sample.stamp_ns);
+  peer.Inject(RobotFaultKind::kFaultStatus, 0, 0, "e-stop pressed");
+  const Status faulted = peer.WaitStatus([](const Status& s) { return s.state == 3; });
+  CHECK(faulted.fault == "e-stop pressed");
+  const Sample aborted = peer.Next(sample.stamp_ns);
+  CHECK(aborted.status == 5);
+  CHECK(aborted.message == "robot fault: e-stop pressed");
+  CHECK(aborted.step == sample.step);  // no step: the robot holds still
+  const Reply refused = peer.Reset(2, 6, "hatch");
+  CHECK_FALSE(refused.accepted);
+  CHECK(refused.message == "robot fault: e-stop pressed");
+  peer.Inject(RobotFaultKind::kClear, 0, 0, "");
+  const Status cleared = peer.WaitStatus([](const Status& s) { return s.state == 0; });
+  CHECK(cleared.fault.empty());
+  CHECK(peer.Reset(3, 6, "hatch").accepted);
+}
+
+TEST_CASE("a robot whose controller's heartbeat is lost ends the episode with status 5",
+          "[adapters][dds]") {
+  ServerThread server(ServerConfig(46, "cell", DdsRobotMode::kLockStep), "hatch");
+  Peer peer(46, "cell");
+  peer.StartHeartbeat();
+  REQUIRE(peer.Reset(1, 5, "hatch").accepted);
+  Sample sample = peer.Next(0);
+  peer.Command(sample.stamp_ns, Eigen::Vector3d(0.01, 0.0, 0.0));
+  sample = peer.Next(sample.stamp_ns);
+  peer.StopHeartbeat();
+  const Sample lost = peer.Next(sample.stamp_ns);
+  CHECK(lost.status == 5);
+  CHECK(lost.message == "controller lost: its heartbeat's liveliness expired");
+  CHECK(lost.step == 1u);
+}
+
+TEST_CASE("a real-time robot stops the end effector when commands stop (its watchdog)",
+          "[adapters][dds]") {
+  DdsRobotServerConfig config = ServerConfig(45, "cell", DdsRobotMode::kRealTime);
+  config.time_scale = 4.0;  // 120 steps per wall second
+  config.watchdog = std::chrono::duration<double>(0.2);
+  ServerThread server(config, "drawer");
+  Peer peer(45, "cell");
+  const Status status = peer.WaitStatus([](const Status&) { return true; });
+  CHECK(status.mode == 0);
+  const Reply reply = peer.Reset(1, 21, "drawer");
+  REQUIRE(reply.accepted);
+  const Sample first = peer.Next(0);
+  // Command -x (towards the robot: free space) for half a wall second.
+  const Eigen::Vector3d v(-0.03, 0.0, 0.0);
+  Sample sample = first;
+  const auto until = Clock::now() + std::chrono::milliseconds(500);
+  while (Clock::now() < until) {
+    sample = peer.Next(sample.stamp_ns);
+    peer.Command(sample.stamp_ns, v);
+  }
+  const Sample moving = peer.Next(sample.stamp_ns);
+  REQUIRE(moving.status == 0);
+  CHECK(first.observation.p_object_ee.x() - moving.observation.p_object_ee.x() > 0.01);
+  // 0.75 s of wall time is 3 s of robot time: 15 watchdogs.
+  std::this_thread::sleep_for(std::chrono::milliseconds(750));
+  const Sample a = peer.Next(moving.stamp_ns);
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  const Sample b = peer.Next(a.stamp_ns);
+  REQUIRE(b.status == 0);
+  CHECK(b.step > a.step);  // the robot kept stepping, with zero velocity
+  CHECK((b.observation.p_object_ee - a.observation.p_object_ee).norm() < 1e-3);
+  CHECK(b.stamp_ns > a.stamp_ns);
+  // A new episode starts after the last stamp.
+  const Reply again = peer.Reset(2, 22, "drawer");
+  REQUIRE(again.accepted);
+  CHECK(again.first_stamp_ns > b.stamp_ns);
+}
+
+TEST_CASE("a robot server config names the field it refuses", "[adapters][dds]") {
+  DdsRobotServerConfig config;
+  std::string error;
+  CHECK(config.IsValid(&error));
+  config.domain_id = 300;
+  CHECK_FALSE(config.IsValid(&error));
+  CHECK(error == "domain_id must be in 0..232, got 300");
+  config = {};
+  config.robot_namespace = "cell 1";
+  CHECK_FALSE(config.IsValid(&error));
+  CHECK(error.find("invalid robot namespace 'cell 1'") == 0);
+  config = {};
+  config.time_scale = 0.0;
+  CHECK_FALSE(config.IsValid(&error));
+  config = {};
+  config.watchdog = std::chrono::duration<double>(std::nan(""));
+  CHECK_FALSE(config.IsValid(&error));
+  CHECK(error.find("watchdog") == 0);
+  config = {};
+  config.faults.push_back({RobotFaultKind::kDropState, 4'000'000, 0, ""});
+  CHECK_FALSE(config.IsValid(&error));
+  CHECK(error == "faults[0].duration_ms must be <= 3600000, got 4000000");
 }
 
 }  // namespace

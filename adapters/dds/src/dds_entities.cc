@@ -231,6 +231,37 @@ int Reader::Take(void* sample, dds_sample_info_t* info) const noexcept {
   }
 }
 
+WaitSet::WaitSet(const Participant& participant) : domain_id_(participant.domain_id()) {
+  const dds_entity_t waitset = dds_create_waitset(participant.get());
+  Check(waitset, "cannot create a DDS waitset", DomainText(domain_id_));
+  waitset_ = Entity(waitset);
+}
+
+void WaitSet::AttachData(const Reader& reader) {
+  const std::string where = "topic '" + reader.topic_name() + "', " + DomainText(domain_id_);
+  const dds_entity_t condition = dds_create_readcondition(reader.get(), DDS_ANY_STATE);
+  Check(condition, "cannot create a read condition", where);
+  conditions_.emplace_back(condition);
+  Check(dds_waitset_attach(waitset_.get(), condition, 0), "cannot attach a read condition", where);
+}
+
+void WaitSet::AttachStatus(dds_entity_t entity, std::uint32_t mask, const std::string& topic_name) {
+  const std::string where = "topic '" + topic_name + "', " + DomainText(domain_id_);
+  Check(dds_set_status_mask(entity, mask), "cannot enable statuses", where);
+  Check(dds_waitset_attach(waitset_.get(), entity, 0), "cannot attach an entity's status", where);
+}
+
+int WaitSet::Wait(std::int64_t timeout_ns) const noexcept {
+  return static_cast<int>(dds_waitset_wait(waitset_.get(), nullptr, 0, timeout_ns));
+}
+
+int AliveWriters(const Reader& reader) noexcept {
+  dds_liveliness_changed_status_t status{};
+  const dds_return_t code = dds_get_liveliness_changed_status(reader.get(), &status);
+  if (code < 0) return static_cast<int>(code);
+  return static_cast<int>(status.alive_count);
+}
+
 std::int64_t ToNanoseconds(const builtin_interfaces_msg_dds__Time_& stamp) noexcept {
   return static_cast<std::int64_t>(stamp.sec) * 1'000'000'000 +
          static_cast<std::int64_t>(stamp.nanosec);

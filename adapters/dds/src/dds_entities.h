@@ -15,6 +15,7 @@
 #include <memory>
 #include <string>
 #include <string_view>
+#include <vector>
 
 #include <dds/dds.h>
 
@@ -184,6 +185,36 @@ class Reader {
   Entity reader_;
   std::string topic_name_;
 };
+
+/// A waitset that wakes its owner when one of its readers has data or a
+/// status changes. Not copyable; movable.
+class WaitSet {
+ public:
+  /// @throws DdsError naming the domain when Cyclone refuses.
+  explicit WaitSet(const Participant& participant);
+
+  /// Wakes Wait while `reader` holds any sample (a read condition).
+  /// @throws DdsError naming the reader's topic.
+  void AttachData(const Reader& reader);
+  /// Wakes Wait when one of the statuses in `mask` (DDS_*_STATUS) of
+  /// `entity` changes (reset by reading that status).
+  /// @throws DdsError naming `topic_name`.
+  void AttachStatus(dds_entity_t entity, std::uint32_t mask, const std::string& topic_name);
+
+  /// Blocks for at most `timeout_ns` (>= 0) until something attached
+  /// triggers. Returns the number triggered (0 on timeout) or a negative
+  /// Cyclone code. Never throws.
+  int Wait(std::int64_t timeout_ns) const noexcept;
+
+ private:
+  Entity waitset_;
+  std::vector<Entity> conditions_;
+  int domain_id_;
+};
+
+/// The number of live writers matched with `reader` whose liveliness the
+/// reader watches, or a negative Cyclone code. Never throws.
+int AliveWriters(const Reader& reader) noexcept;
 
 /// A generated struct whose contents (strings) Cyclone owns, freed on
 /// destruction; for samples that Reader::Take fills. Not copyable or movable.

@@ -93,4 +93,20 @@ struct DdsRobotServerSummary {
   std::uint64_t commands_ignored = 0;
 };
 
+/// Serves `environment` (active or not; Reset activates it) over the
+/// protocol in config.robot_namespace until `stop` is requested: answers
+/// reset requests for environment.info().name, publishes state, executes
+/// commands, reports robot_status at 2 Hz and on change, watches the
+/// controller's heartbeat and applies injected faults. Calls `on_ready`
+/// (when set) once every topic exists. Polls `stop` at least every 50 ms;
+/// on stop it commands nothing more and ends a running episode with
+/// status 5 "robot server stopped". A reset the environment cannot do (it
+/// throws) is answered accepted = false with its message.
+/// @throws InvalidArgument for an invalid config (IsValid).
+/// @throws DdsError when a DDS entity cannot be created (the message names
+///         the topic and domain); nothing is served then.
+DdsRobotServerSummary ServeEnvironmentOverDds(const DdsRobotServerConfig& config,
+                                              Environment& environment, const StopRequest& stop,
+                                              const std::function<void()>& on_ready = {});
+
 }  // namespace boptgmm
