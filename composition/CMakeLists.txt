@@ -35,3 +35,8 @@ target_link_libraries(bopt-gmm PRIVATE boptgmm::adapter_sqlite boptgmm::componen
 # The runs and report commands: read-only over the SQLite store, rendered by the report adapter.
 target_sources(bopt-gmm PRIVATE src/report_commands.cc)
 target_link_libraries(bopt-gmm PRIVATE boptgmm::adapter_report boptgmm::adapter_sqlite)
+# The simulated robot: one MuJoCo task served over the DDS robot protocol.
+add_executable(bopt-gmm-simbot src/simbot_main.cc)
+target_link_libraries(bopt-gmm-simbot PRIVATE
+  boptgmm::adapter_dds boptgmm::adapter_mujoco boptgmm::infrastructure Boost::program_options)
+boptgmm_layer_options(bopt-gmm-simbot)
