@@ -2,7 +2,7 @@
 # Sets up a fresh Debian 12 machine for bopt-gmm and builds the program in Release.
 #   scripts/setup.sh            install packages, configure and build build/bin/bopt-gmm
 #   BUILD_DIR=out scripts/setup.sh   build elsewhere
-# Only the bopt-gmm target is built, so the first command of the README starts the
+# Only bopt-gmm and the simulated robot bopt-gmm-simbot are built, so the first command of the README starts the
 # main job without waiting for the test suites and benchmarks; scripts/test.sh
 # builds those.
 # Needs root or sudo for apt-get; safe to run again (it only installs what is missing).
@@ -19,6 +19,7 @@ build_dir=${BUILD_DIR:-$repo/build}
 #   adapters/mujoco           libmujoco-dev, plus libqhull-dev and libgl-dev, which
 #                             mujoco's CMake config requires (qhull headers, OpenGL)
 #   adapters/sqlite           libsqlite3-dev
+#   adapters/dds              cyclonedds-dev, cyclonedds-tools (idlc generates the types)
 #   tests                     catch2
 packages=(
   build-essential cmake
@@ -27,6 +28,7 @@ packages=(
   nlohmann-json3-dev
   libmujoco-dev libqhull-dev libgl-dev
   libsqlite3-dev
+  cyclonedds-dev cyclonedds-tools
   catch2
 )
 
@@ -44,5 +46,5 @@ fi
 
 jobs=$(nproc 2>/dev/null || echo 2)
 cmake -S "$repo" -B "$build_dir" -DCMAKE_BUILD_TYPE=Release ${CMAKE_ARGS:-}
-cmake --build "$build_dir" -j "$jobs" --target bopt-gmm
-echo "setup: built $build_dir/bin/bopt-gmm (scripts/test.sh builds the tests and benchmarks)"
+cmake --build "$build_dir" -j "$jobs" --target bopt-gmm bopt-gmm-simbot
+echo "setup: built $build_dir/bin/bopt-gmm and bopt-gmm-simbot (scripts/test.sh builds the tests and benchmarks)"
