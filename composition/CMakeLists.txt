@@ -39,3 +39,9 @@ target_link_libraries(bopt-gmm PRIVATE boptgmm::adapter_report boptgmm::adapter_
 # robots over Cyclone DDS through the DDS adapter.
 target_sources(bopt-gmm PRIVATE src/robot_options.cc)
 target_link_libraries(bopt-gmm PRIVATE boptgmm::adapter_dds)
+
+# The simulated robot: one MuJoCo task served over the DDS robot protocol.
+add_executable(bopt-gmm-simbot src/simbot_main.cc)
+target_link_libraries(bopt-gmm-simbot PRIVATE
+  boptgmm::adapter_dds boptgmm::adapter_mujoco boptgmm::infrastructure Boost::program_options)
+boptgmm_layer_options(bopt-gmm-simbot)
