@@ -16,5 +16,6 @@ target_sources(boptgmm_infrastructure PRIVATE
   src/signals.cc
   src/clocks.cc
   src/progress.cc
+  src/terminal_operator.cc
 )
 target_link_libraries(boptgmm_infrastructure PUBLIC boptgmm::application)

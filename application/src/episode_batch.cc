@@ -1,61 +1,120 @@
 #include "episode_batch.h"
 
-#include <mutex>
 #include <utility>
 
 #include "boptgmm/domain/errors.h"
 
 namespace boptgmm {
+namespace {
+
+std::string EpisodeName(const EpisodeBatch& batch, int index) {
+  return std::string(batch.set == EpisodeSet::kTraining ? "training trial " : "evaluation ") +
+         std::to_string(batch.owner) + ", episode " + std::to_string(index);
+}
+
+}  // namespace
 
 EpisodeBatchRunner::EpisodeBatchRunner(const EnvironmentFactory& environments,
                                        ParallelExecutor& executor, const Clock& clock,
-                                       const StopRequest& stop)
+                                       const StopRequest& stop, CellOperator* cell_operator)
     : environments_(environments),
       executor_(executor),
       clock_(clock),
       stop_(stop),
+      cell_operator_(cell_operator),
       workers_(static_cast<std::size_t>(executor.num_workers())) {}
+
+EpisodeBatchRunner::~EpisodeBatchRunner() {
+  for (auto& environment : workers_) {
+    if (environment) environment->Deactivate();
+  }
+}
+
+bool EpisodeBatchRunner::Ask(OperatorDecision (CellOperator::*question)(const OperatorPrompt&),
+                             const OperatorPrompt& prompt, const std::string& without_operator) {
+  const std::lock_guard<std::mutex> lock(operator_mutex_);
+  if (operator_stopped_.load()) return false;
+  OperatorDecision decision = OperatorDecision::kStopRun;
+  std::string why = without_operator;
+  if (cell_operator_ != nullptr) {
+    decision = (cell_operator_->*question)(prompt);
+    why = "stopped by the operator after " + prompt.episode +
+          (prompt.message.empty() ? "" : " (" + prompt.message + ")");
+  }
+  if (decision == OperatorDecision::kContinue) return true;
+  operator_stop_ = why;
+  operator_stopped_.store(true);
+  return false;
+}
 
 void EpisodeBatchRunner::Run(const EpisodeBatch& batch, const std::vector<int>& missing,
                              const ControllerFactory& controllers,
                              const std::function<void(EpisodeRecord)>& finished) {
   if (missing.empty()) return;
   const bool keep_positions = batch.recording == EpisodeRecording::kSuccessfulPositions;
-  const EpisodeOptions options{.record_trajectory = keep_positions};
+  const EnvironmentInfo& info = environments_.info();
+  const EpisodeOptions options{.record_trajectory = keep_positions,
+                               .halt_on = info.halt_on_stop ? &stop_ : nullptr};
   std::vector<std::unique_ptr<EpisodeController>> controller_of(workers_.size());
   std::mutex mutex;
   executor_.ForEach(static_cast<int>(missing.size()), [&](int task, int worker) {
-    if (stop_.requested()) return;
     auto& environment = workers_[static_cast<std::size_t>(worker)];
     auto& controller = controller_of[static_cast<std::size_t>(worker)];
-    if (!environment) environment = environments_.Create();
-    if (!controller) {
-      controller = controllers();
-      if (!controller) throw InvalidArgument("the run's controller factory made no controller");
-    }
     const int index = missing[static_cast<std::size_t>(task)];
     const std::uint64_t seed = batch.seeds[static_cast<std::size_t>(index)];
-    const auto begin = clock_.Monotonic();
-    EpisodeOutcome episode = RunEpisode(*environment, *controller, seed, options);
-    EpisodeRecord record;
-    record.set = batch.set;
-    record.owner = batch.owner;
-    record.index = index;
-    record.seed = seed;
-    record.reason = episode.reason;
-    record.steps = episode.steps;
-    record.final_progress = episode.final_progress;
-    record.duration_seconds = (clock_.Monotonic() - begin).count();
-    record.message = episode.message;
-    if (keep_positions && episode.success()) {
-      record.positions.resize(static_cast<Eigen::Index>(episode.trajectory.size()), 3);
-      for (std::size_t row = 0; row < episode.trajectory.size(); ++row) {
-        record.positions.row(static_cast<Eigen::Index>(row)) =
-            episode.trajectory[row].observation.p_object_ee.transpose();
+    OperatorPrompt prompt{.cell = environments_.CellName(worker),
+                          .task = info.name,
+                          .episode = EpisodeName(batch, index),
+                          .message = ""};
+    // Until the episode counts (or the run stops): an aborted attempt is
+    // stored apart and run again with the same seed.
+    while (!stop_.requested() && !operator_stopped_.load()) {
+      if (info.scene_reset_by_operator &&
+          !Ask(&CellOperator::ResetScene, prompt,
+               "the task needs a person to reset the scene, and no operator was given")) {
+        return;
+      }
+      if (!environment) environment = environments_.Create(worker);
+      if (!controller) {
+        controller = controllers();
+        if (!controller) throw InvalidArgument("the run's controller factory made no controller");
+      }
+      const auto begin = clock_.Monotonic();
+      EpisodeOutcome episode = RunEpisode(*environment, *controller, seed, options);
+      EpisodeRecord record;
+      record.set = batch.set;
+      record.owner = batch.owner;
+      record.index = index;
+      record.seed = seed;
+      record.reason = episode.reason;
+      record.steps = episode.steps;
+      record.final_progress = episode.final_progress;
+      record.duration_seconds = (clock_.Monotonic() - begin).count();
+      record.message = episode.message;
+      if (keep_positions && episode.success()) {
+        record.positions.resize(static_cast<Eigen::Index>(episode.trajectory.size()), 3);
+        for (std::size_t row = 0; row < episode.trajectory.size(); ++row) {
+          record.positions.row(static_cast<Eigen::Index>(row)) =
+              episode.trajectory[row].observation.p_object_ee.transpose();
+        }
+      }
+      const bool aborted = record.reason == EpisodeStatus::kAborted;
+      {
+        const std::lock_guard<std::mutex> lock(mutex);
+        finished(std::move(record));
+      }
+      if (!aborted) return;
+      // The robot may be gone or faulted: reconnect (and re-check) before
+      // the next attempt.
+      environment->Deactivate();
+      environment.reset();
+      if (stop_.requested()) return;
+      prompt.message = episode.message;
+      if (!Ask(&CellOperator::EpisodeAborted, prompt,
+               "an episode was aborted (" + episode.message + ") and no operator was given")) {
+        return;
       }
     }
-    const std::lock_guard<std::mutex> lock(mutex);
-    finished(std::move(record));
   });
 }
 

@@ -1,16 +1,25 @@
 #pragma once
 // The episode-batch runner: runs a batch's missing episodes in parallel,
-// one environment per worker (kept across batches) and one controller per
-// worker and batch, and hands each finished episode, as a stored record, to
-// the caller on one thread at a time.
+// one environment per worker (cell) kept across batches and one controller
+// per worker and batch, and hands each finished episode, as a stored
+// record, to the caller on one thread at a time.
+//
+// An aborted episode (the robot was lost, halted or faulted) is handed over
+// as well (reason kAborted); the worker then drops its environment, asks the
+// operator, and runs the episode again with the same seed on a fresh
+// environment (Create reconnects and checks the robot) unless a stop was
+// requested or the operator stopped the run.
 
+#include <atomic>
 #include <cstdint>
 #include <functional>
+#include <mutex>
 #include <memory>
 #include <string>
 #include <vector>
 
 #include "boptgmm/application/episodes.h"
+#include "boptgmm/application/ports/cell_operator.h"
 #include "boptgmm/application/ports/environment.h"
 #include "boptgmm/application/ports/parallel_executor.h"
 #include "boptgmm/application/ports/run_events.h"
@@ -30,26 +39,41 @@ struct EpisodeBatch {
 
 class EpisodeBatchRunner {
  public:
-  // All arguments must outlive the runner.
+  // All arguments must outlive the runner. `cell_operator` may be null: then
+  // an aborted episode, or a task whose scene a person resets, stops the run.
   EpisodeBatchRunner(const EnvironmentFactory& environments, ParallelExecutor& executor,
-                     const Clock& clock, const StopRequest& stop);
+                     const Clock& clock, const StopRequest& stop, CellOperator* cell_operator);
   EpisodeBatchRunner(const EpisodeBatchRunner&) = delete;
   EpisodeBatchRunner& operator=(const EpisodeBatchRunner&) = delete;
+  ~EpisodeBatchRunner();
 
   // Runs the episodes of `batch` whose indices are `missing` (no episode
-  // starts once a stop is requested) and calls `finished` with each record
-  // as it ends, never concurrently. @throws what an environment, a
-  // controller factory or `finished` throws, after the running episodes end.
+  // starts once a stop is requested or the operator stopped the run) and
+  // calls `finished` with each record as it ends, aborted attempts
+  // included, never concurrently. @throws what an environment, a controller
+  // factory, the operator or `finished` throws, after the running episodes
+  // end.
   void Run(const EpisodeBatch& batch, const std::vector<int>& missing,
            const ControllerFactory& controllers,
            const std::function<void(EpisodeRecord)>& finished);
 
+  // Why the operator stopped the run, once they did (empty before).
+  const std::string& operator_stop() const { return operator_stop_; }
+
  private:
+  // Asks the operator (one call at a time); false when they stop the run.
+  bool Ask(OperatorDecision (CellOperator::*question)(const OperatorPrompt&),
+           const OperatorPrompt& prompt, const std::string& without_operator);
+
   const EnvironmentFactory& environments_;
   ParallelExecutor& executor_;
   const Clock& clock_;
   const StopRequest& stop_;
+  CellOperator* cell_operator_;
   std::vector<std::unique_ptr<Environment>> workers_;
+  std::mutex operator_mutex_;
+  std::atomic<bool> operator_stopped_{false};
+  std::string operator_stop_;  // written under operator_mutex_
 };
 
 }  // namespace boptgmm

@@ -67,6 +67,7 @@ EpisodeOutcome RunEpisode(Environment& environment, EpisodeController& controlle
       status = EpisodeStatus::kHorizon;
       break;
     }
+    if (options.halt_on != nullptr && options.halt_on->requested()) environment.Halt();
     const Eigen::Vector3d command = controller.Command(observation);
     if (options.record_trajectory) outcome.trajectory.push_back({observation, command});
     const StepResult result = environment.Step(command);
@@ -161,12 +162,16 @@ ProportionInterval WilsonInterval(int successes, int trials, double z) {
 
 EvaluationSummary Summarise(std::vector<EpisodeOutcome> outcomes) {
   EvaluationSummary summary;
-  summary.episodes = static_cast<int>(outcomes.size());
   double total_steps = 0.0;
   for (const EpisodeOutcome& outcome : outcomes) {
+    ++summary.reasons[std::string(ToString(outcome.reason))];
+    if (outcome.reason == EpisodeStatus::kAborted) {
+      ++summary.aborted;
+      continue;
+    }
+    ++summary.episodes;
     if (outcome.success()) ++summary.successes;
     if (outcome.reason == EpisodeStatus::kSimulationError) ++summary.simulation_errors;
-    ++summary.reasons[std::string(ToString(outcome.reason))];
     total_steps += outcome.steps;
   }
   if (summary.episodes > 0) {
@@ -186,6 +191,7 @@ std::string EvaluationSummary::Report() const {
       << " %, 95 % CI " << 100.0 * interval.low << "–" << 100.0 * interval.high
       << " %), mean length " << mean_steps << " steps; reasons:";
   for (const auto& [name, count] : reasons) out << " " << name << " " << count;
+  if (aborted > 0) out << " (" << aborted << " aborted, not counted)";
   return out.str();
 }
 

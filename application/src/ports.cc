@@ -65,7 +65,6 @@ void Environment::Activate() {
 
 void Environment::Deactivate() noexcept {
   if (state_ != EnvironmentState::kActive) return;
-  DoHalt();
   DoDeactivate();
   if (phase_ == Phase::kRunning) {
     last_.status = EpisodeStatus::kAborted;

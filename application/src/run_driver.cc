@@ -33,7 +33,7 @@ RunDriver::RunDriver(const OptimizePorts& ports, const RunRecord& record, RunHis
       base_(*record.definition.base_policy),
       demos_(demos),
       replay_(name_, ports.store.Describe(), std::move(history)),
-      episodes_(ports.environments, ports.executor, ports.clock, ports.stop),
+      episodes_(ports.environments, ports.executor, ports.clock, ports.stop, ports.cell_operator),
       earlier_seconds_(record.wall_seconds),
       start_(ports.clock.Monotonic()) {
   summary_.run = name_;
@@ -70,7 +70,9 @@ bool RunDriver::TargetReached() const {
          Rate(latest->successes, latest->episodes) >= *settings_.target_success;
 }
 
-bool RunDriver::ShouldStop() const { return TargetReached() || ports_.stop.requested(); }
+bool RunDriver::ShouldStop() const {
+  return TargetReached() || ports_.stop.requested() || !episodes_.operator_stop().empty();
+}
 
 std::optional<std::vector<EpisodeRecord>> RunDriver::EnsureEpisodes(
     const EpisodeBatch& batch, const std::function<ControllerFactory()>& make_controllers) {
@@ -82,6 +84,17 @@ std::optional<std::vector<EpisodeRecord>> RunDriver::EnsureEpisodes(
   }
   if (missing.empty()) return Stored(batch);
   episodes_.Run(batch, missing, make_controllers(), [&](EpisodeRecord record) {
+    if (record.reason == EpisodeStatus::kAborted) {
+      // Kept for the record; the episode runs again and counts only then.
+      ports_.store.AddAbortedEpisode(name_, record);
+      ++summary_.episodes_aborted;
+      Report(RunEvent::kEpisodeAborted, phase_,
+             std::string(batch.set == EpisodeSet::kTraining ? "trial " : "evaluation ") +
+                 std::to_string(batch.owner) + " episode " + std::to_string(record.index) +
+                 " aborted after " + std::to_string(record.steps) + " steps (" + record.message +
+                 "); it runs again with the same seed");
+      return;
+    }
     ports_.store.AddEpisode(name_, record);
     ++summary_.episodes_run;
     replay_.Remember(std::move(record));
@@ -273,7 +286,8 @@ OptimizeSummary RunDriver::Finish(bool finished) {
   if (finished) {
     summary_.message = TargetReached() ? "target reached" : "training-episode budget spent";
   } else {
-    summary_.message = "interrupted by a stop request";
+    summary_.message = episodes_.operator_stop().empty() ? "interrupted by a stop request"
+                                                         : episodes_.operator_stop();
   }
   ports_.store.SetRunStatus(name_, finished ? RunStatus::kFinished : RunStatus::kInterrupted,
                             summary_.wall_seconds, finished ? "" : summary_.message);

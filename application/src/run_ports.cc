@@ -318,6 +318,42 @@ void TrialStore::AddEpisode(const std::string& run, const EpisodeRecord& episode
   DoAddEpisode(run, episode);
 }
 
+void TrialStore::AddAbortedEpisode(const std::string& run, const EpisodeRecord& episode) {
+  constexpr const char* kMethod = "AddAbortedEpisode";
+  RequireRunName(kMethod, run);
+  const std::string subject = EpisodeSubject(run, episode);
+  if (episode.set != EpisodeSet::kTraining && episode.set != EpisodeSet::kEvaluation) {
+    Refuse(kMethod, subject, "set " + std::to_string(static_cast<int>(episode.set)) + " is not an EpisodeSet");
+  }
+  RequireNonNegative(kMethod, subject, "owner", episode.owner);
+  RequireNonNegative(kMethod, subject, "index", episode.index);
+  RequireNonNegative(kMethod, subject, "steps", episode.steps);
+  if (episode.reason != EpisodeStatus::kAborted) {
+    Refuse(kMethod, subject,
+           "reason '" + std::string(ToString(episode.reason)) +
+               "' is not 'aborted' (a counted episode goes to AddEpisode)");
+  }
+  if (std::isinf(episode.final_progress)) {
+    Refuse(kMethod, subject, "final_progress = " + Number(episode.final_progress) + " is infinite");
+  }
+  if (!std::isfinite(episode.duration_seconds) || episode.duration_seconds < 0.0) {
+    Refuse(kMethod, subject,
+           "duration_seconds = " + Number(episode.duration_seconds) + " must be finite and >= 0");
+  }
+  if (episode.positions.size() != 0) {
+    Refuse(kMethod, subject, "an aborted episode keeps no positions");
+  }
+  DoAddAbortedEpisode(run, episode);
+}
+
+void TrialStore::CheckAbortedEpisodeNotStored(const std::string& run,
+                                              const EpisodeRecord& episode, bool stored) {
+  if (stored) {
+    Refuse("AddAbortedEpisode", EpisodeSubject(run, episode),
+           "the episode is stored already; an attempt after its result is not an abort");
+  }
+}
+
 void TrialStore::CheckEpisodeFitsOwner(const std::string& run, const EpisodeRecord& episode,
                                        int planned) {
   if (episode.index >= planned) {

@@ -78,6 +78,7 @@ std::string DefaultMessage(RunEvent event) {
   switch (event) {
     case RunEvent::kStarted: return "started";
     case RunEvent::kEpisode: return "episode";
+    case RunEvent::kEpisodeAborted: return "aborted";
     case RunEvent::kTrial: return "trial";
     case RunEvent::kEvaluation: return "evaluation";
     case RunEvent::kStopped: return "stopped";

@@ -6,4 +6,5 @@ boptgmm_add_test(test_application SOURCES test_use_cases.cc LIBS boptgmm::applic
 boptgmm_add_test(test_application_trial_store SOURCES test_trial_store.cc LIBS boptgmm::application)
 boptgmm_add_test(test_application_report SOURCES test_report_runs.cc LIBS boptgmm::application)
 boptgmm_add_test(test_application_optimize SOURCES test_optimize_run.cc LIBS boptgmm::application boptgmm::infrastructure)
+boptgmm_add_test(test_application_aborted SOURCES test_aborted_episodes.cc LIBS boptgmm::application boptgmm::infrastructure)
 boptgmm_add_test(test_application_settings SOURCES test_optimize_settings.cc LIBS boptgmm::application)

@@ -80,6 +80,7 @@ class InMemoryTrialStore final : public TrialStore {
     std::map<int, TrialRecord> trials;
     std::map<int, EvaluationRecord> evaluations;
     std::map<EpisodeKey, EpisodeRecord> episodes;
+    std::vector<EpisodeRecord> aborted;
   };
 
   // Releases by erasing the name from a set shared with the store, so a lock
@@ -130,7 +131,7 @@ class InMemoryTrialStore final : public TrialStore {
       Fail(TrialStoreError::Kind::kExists,
            "a run named '" + run.name + "' exists already; choose another name or resume it");
     }
-    RunState state{RunRecord{run, RunStatus::kRunning, 0.0, "", run.created_utc}, {}, {}, {}};
+    RunState state{RunRecord{run, RunStatus::kRunning, 0.0, "", run.created_utc}, {}, {}, {}, {}};
     runs_.push_back(std::move(state));
     ++committed_writes_;
   }
@@ -232,13 +233,10 @@ class InMemoryTrialStore final : public TrialStore {
     ++committed_writes_;
   }
 
-  void DoAddEpisode(const std::string& run, const EpisodeRecord& episode) override {
-    const std::string owner_name =
-        std::string(episode.set == EpisodeSet::kTraining ? "trial " : "evaluation ") +
-        std::to_string(episode.owner);
-    const std::string what =
-        "run '" + run + "' " + owner_name + " episode " + std::to_string(episode.index);
-    BeginWrite();
+  // Inside a write: the run's state after checking that the episode's owner
+  // is stored and has room for its index.
+  RunState& CheckOwner(const std::string& run, const EpisodeRecord& episode,
+                       const std::string& what) {
     RunState& state = State(run);
     int planned = 0;
     if (episode.set == EpisodeSet::kTraining) {
@@ -256,6 +254,19 @@ class InMemoryTrialStore final : public TrialStore {
       planned = it->second.episodes;
     }
     CheckEpisodeFitsOwner(run, episode, planned);
+    return state;
+  }
+
+  static std::string EpisodeName(const std::string& run, const EpisodeRecord& episode) {
+    return "run '" + run + "' " +
+           (episode.set == EpisodeSet::kTraining ? "trial " : "evaluation ") +
+           std::to_string(episode.owner) + " episode " + std::to_string(episode.index);
+  }
+
+  void DoAddEpisode(const std::string& run, const EpisodeRecord& episode) override {
+    const std::string what = EpisodeName(run, episode);
+    BeginWrite();
+    RunState& state = CheckOwner(run, episode, what);
     const EpisodeKey key{static_cast<int>(episode.set), episode.owner, episode.index};
     if (state.episodes.count(key) != 0) {
       Fail(TrialStoreError::Kind::kExists, what + " is stored already; it must not be repeated");
@@ -264,9 +275,18 @@ class InMemoryTrialStore final : public TrialStore {
     ++committed_writes_;
   }
 
+  void DoAddAbortedEpisode(const std::string& run, const EpisodeRecord& episode) override {
+    BeginWrite();
+    RunState& state = CheckOwner(run, episode, EpisodeName(run, episode));
+    const EpisodeKey key{static_cast<int>(episode.set), episode.owner, episode.index};
+    CheckAbortedEpisodeNotStored(run, episode, state.episodes.count(key) != 0);
+    state.aborted.push_back(episode);
+    ++committed_writes_;
+  }
+
   RunHistory DoLoadHistory(const std::string& run) override {
     const RunState& state = State(run);
-    RunHistory history{state.record, {}, {}, {}};
+    RunHistory history{state.record, {}, {}, {}, state.aborted};
     for (const auto& entry : state.trials) history.trials.push_back(entry.second);
     for (const auto& entry : state.evaluations) history.evaluations.push_back(entry.second);
     // std::map orders by (set, owner, index), the port's order.

@@ -142,6 +142,9 @@ class CrashingStore final : public TrialStore {
   void DoAddEpisode(const std::string& run, const EpisodeRecord& episode) override {
     Write(), inner_.AddEpisode(run, episode);
   }
+  void DoAddAbortedEpisode(const std::string& run, const EpisodeRecord& episode) override {
+    Write(), inner_.AddAbortedEpisode(run, episode);
+  }
   RunHistory DoLoadHistory(const std::string& run) override {
     RunHistory history = inner_.LoadHistory(run);
     if (tamper_) tamper_(history);

@@ -44,6 +44,7 @@ class CountingStore final : public TrialStore {
   void DoAddEvaluation(const std::string&, const EvaluationRecord&) override { ++calls; }
   void DoCompleteEvaluation(const std::string&, int, int) override { ++calls; }
   void DoAddEpisode(const std::string&, const EpisodeRecord&) override { ++calls; }
+  void DoAddAbortedEpisode(const std::string&, const EpisodeRecord&) override { ++calls; }
   RunHistory DoLoadHistory(const std::string&) override { return ++calls, RunHistory{}; }
   std::string DoDescribe() const override { return "counting store"; }
 };

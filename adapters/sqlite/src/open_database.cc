@@ -175,12 +175,8 @@ std::unique_ptr<Connection> OpenDatabase(const SqliteTrialStoreOptions& options)
   }
 
   if (read_only) {
-    if (version < CurrentSchemaVersion()) {
-      ThrowStoreError(Kind::kReadOnly, path,
-                      "has schema " + std::to_string(version) + " and needs an upgrade to " +
-                          std::to_string(CurrentSchemaVersion()) +
-                          ", which a read-only open cannot do; open it read-write once");
-    }
+    // Every older schema reads as it is (a table a later version added
+    // reads as empty: schema 1 has no aborted episodes).
     connection->Exec("PRAGMA query_only = ON", "opening read-only");
     return connection;
   }

@@ -135,6 +135,25 @@ void InsertEpisode(Connection& db, std::int64_t run_id, const EpisodeRecord& epi
   insert.Run(context);
 }
 
+void InsertAbortedEpisode(Connection& db, std::int64_t run_id, const EpisodeRecord& episode,
+                          const std::string& context) {
+  Statement insert(db,
+                   "INSERT INTO aborted_episodes (run, number, episode_set, owner, idx, seed, "
+                   "steps, final_progress, duration_seconds, message) VALUES (?, (SELECT "
+                   "count(*) FROM aborted_episodes WHERE run = ?), ?, ?, ?, ?, ?, ?, ?, ?)");
+  insert.Bind(1, run_id)
+      .Bind(2, run_id)
+      .Bind(3, std::string(ToString(episode.set)))
+      .Bind(4, episode.owner)
+      .Bind(5, episode.index)
+      .Bind(6, SeedToText(episode.seed))
+      .Bind(7, episode.steps)
+      .BindDouble(8, episode.final_progress)
+      .BindDouble(9, episode.duration_seconds)
+      .Bind(10, episode.message);
+  insert.Run(context);
+}
+
 std::vector<TrialRecord> ReadTrials(Connection& db, std::int64_t run_id, const std::string& run,
                                     const std::string& context) {
   std::vector<TrialRecord> trials;
@@ -223,6 +242,41 @@ std::vector<EpisodeRecord> ReadEpisodes(Connection& db, std::int64_t run_id,
                       .positions = std::move(*positions)});
   }
   return episodes;
+}
+
+std::vector<EpisodeRecord> ReadAbortedEpisodes(Connection& db, std::int64_t run_id,
+                                               const std::string& run,
+                                               const std::string& context) {
+  std::vector<EpisodeRecord> aborted;
+  if (db.QueryInt("PRAGMA user_version", context) < 2) return aborted;  // schema 1 has none
+  Statement rows(db,
+                 "SELECT episode_set, owner, idx, seed, steps, final_progress, "
+                 "duration_seconds, message, number FROM aborted_episodes WHERE run = ? "
+                 "ORDER BY number");
+  rows.Bind(1, run_id);
+  while (rows.Step(context)) {
+    const std::string set_text = rows.Text(0);
+    const RowReader read(rows, db.path(),
+                         "table aborted_episodes, " + RunLabel(run) + " attempt " +
+                             std::to_string(rows.Int(8)));
+    EpisodeSet set = EpisodeSet::kTraining;
+    if (set_text == ToString(EpisodeSet::kEvaluation)) {
+      set = EpisodeSet::kEvaluation;
+    } else if (set_text != ToString(EpisodeSet::kTraining)) {
+      read.Corrupt("episode_set '" + set_text + "' is neither training nor evaluation");
+    }
+    aborted.push_back(EpisodeRecord{.set = set,
+                                    .owner = read.Int32(1, "owner"),
+                                    .index = read.Int32(2, "idx"),
+                                    .seed = read.Seed(3),
+                                    .reason = EpisodeStatus::kAborted,
+                                    .steps = read.Int32(4, "steps"),
+                                    .final_progress = read.ExactDouble(5, "final_progress"),
+                                    .duration_seconds = read.ExactDouble(6, "duration_seconds"),
+                                    .message = read.Text(7, "message"),
+                                    .positions = {}});
+  }
+  return aborted;
 }
 
 }  // namespace boptgmm::sqlite

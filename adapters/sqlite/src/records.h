@@ -39,6 +39,13 @@ std::vector<TrialRecord> ReadTrials(Connection& db, std::int64_t run_id, const s
 std::vector<EvaluationRecord> ReadEvaluations(Connection& db, std::int64_t run_id,
                                               const std::string& run,
                                               const std::string& context);
+// Stores an aborted attempt as the run's next attempt number.
+void InsertAbortedEpisode(Connection& db, std::int64_t run_id, const EpisodeRecord& episode,
+                          const std::string& context);
+// A run's aborted attempts in number order; none in a schema-1 file.
+std::vector<EpisodeRecord> ReadAbortedEpisodes(Connection& db, std::int64_t run_id,
+                                               const std::string& run,
+                                               const std::string& context);
 std::vector<EpisodeRecord> ReadEpisodes(Connection& db, std::int64_t run_id,
                                         const std::string& run, const std::string& context);
 

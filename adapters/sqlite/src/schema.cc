@@ -86,10 +86,29 @@ CREATE TABLE run_holders (
 );
 )sql";
 
+// Aborted attempts of episodes (a robot lost or halted): kept for reports,
+// no part of a run's result. `number` counts a run's attempts from 0.
+constexpr const char* kSchemaV2 = R"sql(
+CREATE TABLE aborted_episodes (
+  run INTEGER NOT NULL REFERENCES runs(id),
+  number INTEGER NOT NULL CHECK (number >= 0),
+  episode_set TEXT NOT NULL CHECK (episode_set IN ('training', 'evaluation')),
+  owner INTEGER NOT NULL,
+  idx INTEGER NOT NULL CHECK (idx >= 0),
+  seed TEXT NOT NULL,
+  steps INTEGER NOT NULL,
+  final_progress CHECK (typeof(final_progress) IN ('real', 'integer', 'null')),
+  duration_seconds CHECK (typeof(duration_seconds) IN ('real', 'integer', 'null')),
+  message TEXT NOT NULL,
+  PRIMARY KEY (run, number)
+);
+)sql";
+
 constexpr Migration kMigrations[] = {
     {"create the runs, run_config, trials, evaluations, episodes, schema_version and run_holders "
      "tables",
      kSchemaV1},
+    {"create the aborted_episodes table", kSchemaV2},
 };
 
 }  // namespace

@@ -304,35 +304,58 @@ class SqliteTrialStore final : public TrialStore {
     });
   }
 
+  // Inside a write: the run's id, after checking that the episode's owner
+  // is stored and has room for its index; *stored tells whether the
+  // episode itself is stored already.
+  std::int64_t CheckEpisodeOwner(const std::string& run, const EpisodeRecord& episode,
+                                 const std::string& what, const std::string& context,
+                                 bool* stored) {
+    const std::int64_t id = RunId(run);
+    Statement owner(db(), episode.set == EpisodeSet::kTraining
+                              ? "SELECT episodes FROM trials WHERE run = ? AND number = ?"
+                              : "SELECT episodes FROM evaluations WHERE run = ? AND number = ?");
+    owner.Bind(1, id).Bind(2, episode.owner);
+    if (!owner.Step(context)) {
+      Fail(Kind::kNotFound, what + ": its " + OwnerLabel(episode.set, episode.owner) +
+                                " is not stored; store it first");
+    }
+    CheckEpisodeFitsOwner(
+        run, episode,
+        RowReader(owner, path(), "table trials/evaluations, " + what).Int32(0, "episodes"));
+    Statement exists(db(),
+                     "SELECT 1 FROM episodes WHERE run = ? AND episode_set = ? AND owner = ? "
+                     "AND idx = ?");
+    exists.Bind(1, id)
+        .Bind(2, std::string(ToString(episode.set)))
+        .Bind(3, episode.owner)
+        .Bind(4, episode.index);
+    *stored = exists.Step(context);
+    return id;
+  }
+
   void DoAddEpisode(const std::string& run, const EpisodeRecord& episode) override {
     const std::string what = RunLabel(run) + " " + OwnerLabel(episode.set, episode.owner) +
                              " episode " + std::to_string(episode.index);
     RequireWritable("store " + what);
     const std::string context = "storing " + what;
     db().Write(context, [&] {
-      const std::int64_t id = RunId(run);
-      Statement owner(db(), episode.set == EpisodeSet::kTraining
-                                ? "SELECT episodes FROM trials WHERE run = ? AND number = ?"
-                                : "SELECT episodes FROM evaluations WHERE run = ? AND number = ?");
-      owner.Bind(1, id).Bind(2, episode.owner);
-      if (!owner.Step(context)) {
-        Fail(Kind::kNotFound, what + ": its " + OwnerLabel(episode.set, episode.owner) +
-                                  " is not stored; store it first");
-      }
-      CheckEpisodeFitsOwner(
-          run, episode,
-          RowReader(owner, path(), "table trials/evaluations, " + what).Int32(0, "episodes"));
-      Statement exists(db(),
-                       "SELECT 1 FROM episodes WHERE run = ? AND episode_set = ? AND owner = ? "
-                       "AND idx = ?");
-      exists.Bind(1, id)
-          .Bind(2, std::string(ToString(episode.set)))
-          .Bind(3, episode.owner)
-          .Bind(4, episode.index);
-      if (exists.Step(context)) {
-        Fail(Kind::kExists, what + " is stored already; an episode must not be repeated");
-      }
+      bool stored = false;
+      const std::int64_t id = CheckEpisodeOwner(run, episode, what, context, &stored);
+      if (stored) Fail(Kind::kExists, what + " is stored already; an episode must not be repeated");
       sqlite::InsertEpisode(db(), id, episode, context);
+    });
+  }
+
+  void DoAddAbortedEpisode(const std::string& run, const EpisodeRecord& episode) override {
+    const std::string what = RunLabel(run) + " " + OwnerLabel(episode.set, episode.owner) +
+                             " episode " + std::to_string(episode.index) + " (aborted attempt)";
+    RequireWritable("store " + what);
+    const std::string context = "storing " + what;
+    db().Write(context, [&] {
+      bool stored = false;
+      const std::int64_t id = CheckEpisodeOwner(run, episode, what, context, &stored);
+      CheckAbortedEpisodeNotStored(run, episode, stored);
+      sqlite::InsertAbortedEpisode(db(), id, episode, context);
     });
   }
 
@@ -346,7 +369,8 @@ class SqliteTrialStore final : public TrialStore {
       return RunHistory{.run = sqlite::ReadRun(db(), find),
                         .trials = sqlite::ReadTrials(db(), id, run, context),
                         .evaluations = sqlite::ReadEvaluations(db(), id, run, context),
-                        .episodes = sqlite::ReadEpisodes(db(), id, run, context)};
+                        .episodes = sqlite::ReadEpisodes(db(), id, run, context),
+                        .aborted = sqlite::ReadAbortedEpisodes(db(), id, run, context)};
     });
   }
 

@@ -15,6 +15,7 @@
 #include "boptgmm/application/ports/environment.h"
 #include "boptgmm/application/ports/episode_controller.h"
 #include "boptgmm/application/ports/parallel_executor.h"
+#include "boptgmm/application/ports/run_events.h"
 #include "boptgmm/domain/gmr.h"
 
 namespace boptgmm {
@@ -54,7 +55,8 @@ struct EpisodeOutcome {
   int steps = 0;
   /// Progress joint at the end (m or rad).
   double final_progress = 0.0;
-  /// Environment::FailureMessage() for kSimulationError, else empty.
+  /// Environment::FailureMessage() for kSimulationError and kAborted, else
+  /// empty.
   std::string message;
   /// Every step when recording was asked for (initial observation first, the
   /// final observation last with a zero command), else empty.
@@ -66,6 +68,10 @@ struct EpisodeOptions {
   /// Keep every step in EpisodeOutcome::trajectory (reserved up front, so the
   /// control loop still does not allocate).
   bool record_trajectory = false;
+  /// When set: once it is requested, the running episode is halted
+  /// (Environment::Halt) and ends as kAborted. For real robots, which must
+  /// not finish an episode after Ctrl-C.
+  const StopRequest* halt_on = nullptr;
 };
 
 /// Resets `environment` with `seed`, then alternates controller and
@@ -130,6 +136,9 @@ struct EvaluationSummary {
   std::map<std::string, int> reasons;
   /// Episodes that ended with kSimulationError: not the policy's failures.
   int simulation_errors = 0;
+  /// Episodes that ended with kAborted (the robot was lost or halted): not
+  /// counted at all. `episodes`, `successes` and the rates cover the others.
+  int aborted = 0;
   /// Per-episode outcomes, in seed order.
   std::vector<EpisodeOutcome> outcomes;
   /// A one-line human-readable report.

@@ -19,6 +19,7 @@
 #include <vector>
 
 #include "boptgmm/application/optimize_settings.h"
+#include "boptgmm/application/ports/cell_operator.h"
 #include "boptgmm/application/ports/environment.h"
 #include "boptgmm/application/ports/parallel_executor.h"
 #include "boptgmm/application/ports/run_events.h"
@@ -82,6 +83,9 @@ struct OptimizeSummary {
   int training_episodes = 0;
   /// Episodes this call ran (training and evaluation).
   int episodes_run = 0;
+  /// Episode attempts this call aborted (robot lost, halted or faulted) and
+  /// stored apart; each was run again (or is left for the resume).
+  int episodes_aborted = 0;
   /// The base policy's deep evaluation and the latest complete one of an
   /// incumbent, when they exist.
   std::optional<EvaluationRecord> base;
@@ -112,6 +116,10 @@ struct OptimizePorts {
   const Clock& clock;
   const StopRequest& stop;
   ProgressSink& progress;
+  /// The person at the cell(s), asked to reset scenes and after an aborted
+  /// episode; null: an aborted episode stops the run (resumable), and a task
+  /// whose scene a person resets cannot run.
+  CellOperator* cell_operator = nullptr;
 };
 
 /// Runs and resumes optimisation runs. Not copyable or movable.

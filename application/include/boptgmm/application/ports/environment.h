@@ -202,7 +202,8 @@ class Environment {
   enum class Phase { kNoEpisode, kRunning, kEnded };
 
   // Called only by Configure / Activate / Deactivate, in that lifecycle
-  // order; the defaults (a simulation) do nothing.
+  // order (DoDeactivate commands zero velocity itself); the defaults (a
+  // simulation) do nothing.
   virtual void DoConfigure() {}
   virtual void DoActivate() {}
   virtual void DoDeactivate() noexcept {}

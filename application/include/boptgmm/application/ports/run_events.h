@@ -31,7 +31,8 @@ class Clock {
 };
 
 /// Tells a use-case that the user asked it to stop (Ctrl-C, SIGTERM). The
-/// use-case finishes the episodes it is running, stores them and returns.
+/// use-case finishes the episodes it is running (or halts them, on a task
+/// with EnvironmentInfo::halt_on_stop), stores them and returns.
 /// Thread-safe and async-signal-friendly in the implementations that matter.
 class StopRequest {
  public:
@@ -81,6 +82,9 @@ enum class RunEvent {
   kStarted,
   /// One episode (training or evaluation) was stored.
   kEpisode,
+  /// One episode was aborted (the robot was lost, halted or faulted): its
+  /// attempt was stored apart and it runs again; `message` says why.
+  kEpisodeAborted,
   /// A trial was completed (or rejected as invalid).
   kTrial,
   /// A deep evaluation was completed.

@@ -142,7 +142,7 @@ struct EpisodeRecord {
   std::uint64_t seed = 0;
   /// Why it ended: any EpisodeStatus but kRunning. Stored as
   /// ToString(reason): "success", "horizon", "left_workspace",
-  /// "simulation_error".
+  /// "simulation_error"; "aborted" only among RunHistory::aborted.
   EpisodeStatus reason = EpisodeStatus::kHorizon;
   /// Control steps taken.
   int steps = 0;
@@ -197,6 +197,10 @@ struct RunHistory {
   std::vector<EvaluationRecord> evaluations;
   /// Ordered by (set, owner, index).
   std::vector<EpisodeRecord> episodes;
+  /// Aborted attempts (reason kAborted), in the order stored. They are no
+  /// part of the run's result: each was run again with the same seed, and
+  /// that run is in `episodes` (once stored).
+  std::vector<EpisodeRecord> aborted;
 };
 
 /// The store refused or failed. what() names the store (its path), the run
@@ -367,6 +371,17 @@ class TrialStore : public TrialStoreReader {
   ///         already, kNotFound when its trial or evaluation is not.
   void AddEpisode(const std::string& run, const EpisodeRecord& episode);
 
+  /// Stores one aborted attempt of an episode (reason kAborted: the robot
+  /// was lost, halted or faulted), committed before returning, so that a
+  /// report shows every attempt a real cell made. final_progress may be NaN
+  /// (unknown when the robot vanished); positions must be empty.
+  /// @throws InvalidArgument as AddEpisode, for a reason other than
+  ///         kAborted, for positions, or when the episode itself is stored
+  ///         already (an attempt after the result is a caller's bug).
+  /// @throws TrialStoreError kNotFound when its trial or evaluation is not
+  ///         stored.
+  void AddAbortedEpisode(const std::string& run, const EpisodeRecord& episode);
+
  protected:
   TrialStore() = default;
 
@@ -374,6 +389,10 @@ class TrialStore : public TrialStoreReader {
   /// below `planned`, the stored episode count of its trial or evaluation.
   static void CheckEpisodeFitsOwner(const std::string& run, const EpisodeRecord& episode,
                                     int planned);
+  /// For DoAddAbortedEpisode: throws InvalidArgument when the episode is
+  /// stored already (`stored`).
+  static void CheckAbortedEpisodeNotStored(const std::string& run, const EpisodeRecord& episode,
+                                           bool stored);
   /// For DoCompleteTrial: throws InvalidArgument unless the stored trial is
   /// pending and `successes` <= its stored episodes.
   static void CheckTrialCompletable(const std::string& run, int number, int successes,
@@ -393,6 +412,7 @@ class TrialStore : public TrialStoreReader {
   virtual void DoAddEvaluation(const std::string& run, const EvaluationRecord& evaluation) = 0;
   virtual void DoCompleteEvaluation(const std::string& run, int number, int successes) = 0;
   virtual void DoAddEpisode(const std::string& run, const EpisodeRecord& episode) = 0;
+  virtual void DoAddAbortedEpisode(const std::string& run, const EpisodeRecord& episode) = 0;
 };
 
 /// True when `name` is a valid run name (1–64 of [A-Za-z0-9_.-]).
