@@ -297,6 +297,10 @@ void TrialStore::AddEpisode(const std::string& run, const EpisodeRecord& episode
     case EpisodeStatus::kLeftWorkspace:
     case EpisodeStatus::kSimulationError:
       break;
+    case EpisodeStatus::kAborted:
+      Refuse(kMethod, subject,
+             "reason 'aborted' is not a counted end reason; an aborted attempt goes to "
+             "AddAbortedEpisode");
     default:
       Refuse(kMethod, subject,
              "reason " + std::to_string(static_cast<int>(episode.reason)) +

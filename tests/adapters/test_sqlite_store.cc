@@ -180,12 +180,12 @@ TEST_CASE("SqliteTrialStore keeps everything across a reopen", "[adapters][sqlit
   REQUIRE(written.episodes.size() == 4);
   CHECK(written.episodes[3].set == EpisodeSet::kEvaluation);
 
-  // A second reopen reads the same bits, and the file is at schema 1.
+  // A second reopen reads the same bits, and the file is at schema 2.
   const RunHistory reread = Open(path)->LoadHistory("run");
   CHECK(SameHistory(reread, written));
   RawDb raw(path);
-  CHECK(raw.Int("PRAGMA user_version") == 1);
-  CHECK(raw.Int("SELECT count(*) FROM schema_version WHERE version = 1") == 1);
+  CHECK(raw.Int("PRAGMA user_version") == 2);
+  CHECK(raw.Int("SELECT count(*) FROM schema_version WHERE version IN (1, 2)") == 2);
   CHECK(raw.Int("PRAGMA application_id") == 0x42474D4D);
   CHECK(raw.Int("SELECT count(*) FROM episodes") == 4);
 }
@@ -289,7 +289,7 @@ TEST_CASE("SqliteTrialStore refuses a newer schema and leaves the file unchanged
   for (const Access access : {Access::kReadWrite, Access::kReadOnly}) {
     std::string message;
     CHECK(OpenFailure(path, access, &message) == Kind::kNewerSchema);
-    CHECK(message.find("schema 7, this build reads <= 1") != std::string::npos);
+    CHECK(message.find("schema 7, this build reads <= 2") != std::string::npos);
     CHECK(message.find(path.string()) != std::string::npos);
     CHECK(ReadText(path) == bytes);
   }
@@ -300,11 +300,11 @@ TEST_CASE("SqliteTrialStore migrates in one transaction and keeps the data",
   const TempDir dir;
   const fs::path path = dir / "runs.db";
 
-  SECTION("an empty file becomes a version-1 database") {
+  SECTION("an empty file becomes a version-2 database") {
     WriteText(path, "");
     Open(path)->CreateRun(MakeRun("run"));
     RawDb raw(path);
-    CHECK(raw.Int("PRAGMA user_version") == 1);
+    CHECK(raw.Int("PRAGMA user_version") == 2);
     CHECK(raw.Int("SELECT count(*) FROM runs") == 1);
   }
 
@@ -322,37 +322,83 @@ TEST_CASE("SqliteTrialStore migrates in one transaction and keeps the data",
     FillDatabase(path);
     std::vector<sqlite::Migration> steps(sqlite::Migrations().begin(),
                                          sqlite::Migrations().end());
-    REQUIRE(steps.size() == 1);
+    REQUIRE(steps.size() == 2);
     // A step that fails half-way leaves version and data as they were.
     steps.push_back({"add a column, then fail",
                      "ALTER TABLE runs ADD COLUMN note TEXT NOT NULL DEFAULT '';"
                      "INSERT INTO no_such_table VALUES (1)"});
     {
       sqlite::Connection connection(path, SQLITE_OPEN_READWRITE);
-      CHECK_THROWS_AS(sqlite::Migrate(connection, 1, steps, "2026-12-14T09:00:00Z"),
+      CHECK_THROWS_AS(sqlite::Migrate(connection, 2, steps, "2026-12-14T09:00:00Z"),
                       TrialStoreError);
     }
     {
       RawDb raw(path);
-      CHECK(raw.Int("PRAGMA user_version") == 1);
+      CHECK(raw.Int("PRAGMA user_version") == 2);
       CHECK(raw.Int("SELECT count(*) FROM pragma_table_info('runs') WHERE name = 'note'") == 0);
     }
     steps.back() = {"add a note column", "ALTER TABLE runs ADD COLUMN note TEXT NOT NULL DEFAULT ''"};
     {
       sqlite::Connection connection(path, SQLITE_OPEN_READWRITE);
-      sqlite::Migrate(connection, 1, steps, "2026-12-14T09:00:00Z");
+      sqlite::Migrate(connection, 2, steps, "2026-12-14T09:00:00Z");
     }
     RawDb raw(path);
-    CHECK(raw.Int("PRAGMA user_version") == 2);
-    CHECK(raw.Int("SELECT count(*) FROM schema_version") == 2);
-    CHECK(raw.Int("SELECT count(*) FROM schema_version WHERE version = 2 AND "
+    CHECK(raw.Int("PRAGMA user_version") == 3);
+    CHECK(raw.Int("SELECT count(*) FROM schema_version") == 3);
+    CHECK(raw.Int("SELECT count(*) FROM schema_version WHERE version = 3 AND "
                   "description = 'add a note column' AND "
                   "applied_utc = '2026-12-14T09:00:00Z'") == 1);
     CHECK(raw.Int("SELECT count(*) FROM episodes") == 4);
     CHECK(raw.Int("SELECT count(*) FROM pragma_table_info('runs') WHERE name = 'note'") == 1);
-    // This build reads schema 1 only.
+    // This build reads schema 2 at most.
     CHECK(OpenFailure(path, Access::kReadWrite, nullptr) == Kind::kNewerSchema);
   }
+}
+
+TEST_CASE("SqliteTrialStore reads a schema-1 file as it is and upgrades it when writing",
+          "[adapters][sqlite]") {
+  const TempDir dir;
+  const fs::path path = dir / "runs.db";
+  FillDatabase(path);
+  const RunHistory written = Open(path)->LoadHistory("run");
+  {
+    // What bopt-gmm before aborted episodes wrote.
+    RawDb raw(path);
+    raw.Exec("DROP TABLE aborted_episodes; DELETE FROM schema_version WHERE version = 2; "
+             "PRAGMA user_version = 1");
+  }
+  const std::string bytes = ReadText(path);
+  {
+    const auto reader = OpenSqliteTrialStoreReader(path);
+    const RunHistory read = reader->LoadHistory("run");
+    CHECK(read.aborted.empty());
+    CHECK(read.episodes.size() == written.episodes.size());
+  }
+  CHECK(ReadText(path) == bytes);  // a reader changes nothing
+
+  {
+    const auto store = Open(path);
+    EpisodeRecord attempt;
+    attempt.set = EpisodeSet::kEvaluation;  // evaluation 0 episode 0 is not stored yet
+    attempt.owner = 0;
+    attempt.index = 0;
+    attempt.seed = 77;
+    attempt.reason = EpisodeStatus::kAborted;
+    attempt.steps = 12;
+    attempt.final_progress = std::numeric_limits<double>::quiet_NaN();
+    attempt.message = "robot lost";
+    store->AddAbortedEpisode("run", attempt);
+    const RunHistory upgraded = store->LoadHistory("run");
+    REQUIRE(upgraded.aborted.size() == 1);
+    CHECK(upgraded.aborted[0].message == "robot lost");
+    CHECK(std::isnan(upgraded.aborted[0].final_progress));
+    CHECK(upgraded.episodes.size() == written.episodes.size());
+    CHECK(upgraded.trials.size() == written.trials.size());
+  }
+  RawDb raw(path);
+  CHECK(raw.Int("PRAGMA user_version") == 2);
+  CHECK(raw.Int("SELECT count(*) FROM schema_version WHERE version = 2") == 1);
+  CHECK(raw.Int("SELECT count(*) FROM sqlite_schema WHERE name = 'aborted_episodes'") == 1);
 }
 
 TEST_CASE("SqliteTrialStore reports stored rows that do not decode as kCorrupt",
@@ -946,7 +992,7 @@ TEST_CASE("SqliteTrialStore needs a clock to write and never reads the system ti
   store->SetRunStatus("run", RunStatus::kInterrupted, 2.0, "");
   RawDb raw(path);
   CHECK(raw.Int("SELECT count(*) FROM schema_version WHERE applied_utc = '2030-06-07T08:09:10Z'") ==
-        1);
+        2);
   CHECK(raw.Int("SELECT count(*) FROM run_holders WHERE since_utc = '2030-06-07T08:09:10Z'") == 1);
   CHECK(raw.Int("SELECT count(*) FROM runs WHERE updated_utc = '2030-06-07T08:09:10Z'") == 1);
   // Readers need none.

@@ -245,6 +245,43 @@ inline void CheckEnvironmentContract(const EnvironmentFactory& factory,
     }
   }
 
+  SECTION("a factory hands out active environments; lifecycle calls are idempotent") {
+    const auto environment = factory.Create();
+    CHECK(environment->state() == EnvironmentState::kActive);
+    environment->Configure();
+    environment->Activate();
+    CHECK(environment->state() == EnvironmentState::kActive);
+    environment->Deactivate();
+    CHECK(environment->state() == EnvironmentState::kInactive);
+    environment->Deactivate();
+    CHECK(environment->state() == EnvironmentState::kInactive);
+    // Reset activates again and starts the same episode as a fresh one.
+    const Observation first = environment->Reset(5);
+    CHECK(environment->state() == EnvironmentState::kActive);
+    CHECK(SameObservation(first, factory.Create()->Reset(5)));
+  }
+
+  SECTION("Halt from another thread ends the running episode as kAborted") {
+    const auto environment = factory.Create();
+    environment->Reset(8);
+    const StepResult before = environment->Step(options.moving_command);
+    REQUIRE(before.status == EpisodeStatus::kRunning);
+    std::thread halter([&] { environment->Halt(); });
+    halter.join();
+    const StepResult halted = environment->Step(options.moving_command);
+    CHECK(halted.status == EpisodeStatus::kAborted);
+    CHECK(environment->FailureMessage().find("halted") != std::string::npos);
+    CHECK(SameResult(environment->Step(options.moving_command), halted));
+    // A Halt belongs to its episode: the next one runs.
+    environment->Reset(8);
+    CHECK(environment->FailureMessage().empty());
+    CHECK(environment->Step(options.moving_command).status == EpisodeStatus::kRunning);
+    // Deactivating in mid-episode aborts it too.
+    environment->Deactivate();
+    CHECK(environment->Step(options.moving_command).status == EpisodeStatus::kAborted);
+    CHECK_FALSE(environment->FailureMessage().empty());
+  }
+
   SECTION("Step is noexcept and allocates nothing") {
     const auto environment = factory.Create();
     const Eigen::Vector3d still = Eigen::Vector3d::Zero();

@@ -106,8 +106,12 @@ inline bool SameEpisode(const EpisodeRecord& a, const EpisodeRecord& b) {
 
 inline bool SameHistory(const RunHistory& a, const RunHistory& b) {
   if (!SameRun(a.run, b.run) || a.trials.size() != b.trials.size() ||
-      a.evaluations.size() != b.evaluations.size() || a.episodes.size() != b.episodes.size()) {
+      a.evaluations.size() != b.evaluations.size() || a.episodes.size() != b.episodes.size() ||
+      a.aborted.size() != b.aborted.size()) {
     return false;
+  }
+  for (std::size_t i = 0; i < a.aborted.size(); ++i) {
+    if (!SameEpisode(a.aborted[i], b.aborted[i])) return false;
   }
   for (std::size_t i = 0; i < a.trials.size(); ++i) {
     if (!SameTrial(a.trials[i], b.trials[i])) return false;
@@ -484,6 +488,71 @@ inline void CheckTrialStoreContract(const TrialStoreFactory& make_store) {
                     InvalidArgument);
     CHECK_THROWS_AS(store.AddEpisode("run", MakeEpisode(EpisodeSet::kTraining, 0, -1, 1)),
                     InvalidArgument);
+    CHECK(SameHistory(store.LoadHistory("run"), before));
+  }
+
+  SECTION("aborted attempts round-trip in the order stored, apart from the episodes") {
+    store.CreateRun(MakeRun("run"));
+    store.AddTrial("run", MakeTrial(0, Vector({0.1}), 2));
+    store.AddEvaluation("run", EvaluationRecord{.number = 0,
+                                                .trial = -1,
+                                                .update = Eigen::VectorXd(),
+                                                .training_episodes = 0,
+                                                .episodes = 2,
+                                                .successes = 0,
+                                                .status = EvaluationStatus::kPending});
+    const auto attempt = [](EpisodeSet set, int owner, int index, std::uint64_t seed,
+                            double progress, const std::string& why) {
+      EpisodeRecord record = MakeEpisode(set, owner, index, seed);
+      record.reason = EpisodeStatus::kAborted;
+      record.positions = Eigen::MatrixXd();
+      record.final_progress = progress;
+      record.message = why;
+      return record;
+    };
+    const std::vector<EpisodeRecord> attempts = {
+        attempt(EpisodeSet::kTraining, 0, 1, kTopSeed, 0.125, "robot lost: no state for 0.15 s"),
+        attempt(EpisodeSet::kEvaluation, 0, 0, 6, std::numeric_limits<double>::quiet_NaN(),
+                "halted"),
+        attempt(EpisodeSet::kTraining, 0, 1, kTopSeed, -0.0, "fault: joint limit"),
+    };
+    for (const EpisodeRecord& record : attempts) store.AddAbortedEpisode("run", record);
+    store.AddEpisode("run", MakeEpisode(EpisodeSet::kTraining, 0, 1, kTopSeed));
+    const RunHistory history = store.LoadHistory("run");
+    CHECK(history.episodes.size() == 1);
+    REQUIRE(history.aborted.size() == attempts.size());
+    for (std::size_t i = 0; i < attempts.size(); ++i) {
+      INFO("attempt " << i);
+      CHECK(SameEpisode(history.aborted[i], attempts[i]));
+    }
+    CHECK(std::isnan(history.aborted[1].final_progress));
+    CHECK(std::signbit(history.aborted[2].final_progress));
+
+    // After the episode's result, an attempt is refused; so is a counted
+    // reason, positions, and an attempt without its owner.
+    const RunHistory before = store.LoadHistory("run");
+    CHECK_THROWS_AS(store.AddAbortedEpisode("run", attempts[0]), InvalidArgument);
+    EpisodeRecord counted = attempts[1];
+    counted.reason = EpisodeStatus::kHorizon;
+    RequireRefusal({"AddAbortedEpisode", "horizon"},
+                   [&] { store.AddAbortedEpisode("run", counted); });
+    EpisodeRecord with_positions = attempts[1];
+    with_positions.positions = Eigen::MatrixXd::Zero(2, 3);
+    RequireRefusal({"AddAbortedEpisode", "positions"},
+                   [&] { store.AddAbortedEpisode("run", with_positions); });
+    EpisodeRecord beyond = attempts[1];
+    beyond.index = 2;
+    CHECK_THROWS_AS(store.AddAbortedEpisode("run", beyond), InvalidArgument);
+    EpisodeRecord orphan = attempts[1];
+    orphan.owner = 4;
+    RequireStoreError(store, Kind::kNotFound, "run",
+                      [&] { store.AddAbortedEpisode("run", orphan); });
+    // A counted episode is never taken as an abort.
+    RequireRefusal({"AddEpisode", "aborted"}, [&] {
+      EpisodeRecord aborted = MakeEpisode(EpisodeSet::kTraining, 0, 0, 1);
+      aborted.reason = EpisodeStatus::kAborted;
+      store.AddEpisode("run", aborted);
+    });
     CHECK(SameHistory(store.LoadHistory("run"), before));
   }
 

@@ -5,3 +5,5 @@ boptgmm_add_test(test_infrastructure_clocks SOURCES test_clocks.cc LIBS boptgmm:
 boptgmm_add_test(test_infrastructure_progress SOURCES test_progress.cc LIBS boptgmm::infrastructure)
 boptgmm_add_test(test_infrastructure_thread_pool SOURCES test_thread_pool.cc
   LIBS boptgmm::infrastructure)
+boptgmm_add_test(test_infrastructure_operator SOURCES test_terminal_operator.cc
+  LIBS boptgmm::infrastructure)
