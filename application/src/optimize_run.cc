@@ -60,7 +60,11 @@ std::string OptimizeSummary::Report() const {
   std::ostringstream out;
   out << "run " << run << ": " << ToString(ending) << " (" << message << ")\n"
       << "  trials " << trials << ", training episodes " << training_episodes
-      << ", episodes run now " << episodes_run << "\n"
+      << ", episodes run now " << episodes_run
+      << (episodes_aborted > 0 ? " (and " + std::to_string(episodes_aborted) +
+                                     " aborted attempts, run again)"
+                               : std::string())
+      << "\n"
       << "  base policy  " << Percent(base) << "\n"
       << "  incumbent    " << Percent(latest()) << "\n"
       << "  held-out episodes: bopt-gmm evaluate --seed " << HeldOutSeed(settings.seed)

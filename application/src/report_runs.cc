@@ -105,6 +105,7 @@ RunReport MakeRunReport(const RunHistory& history, bool locked) {
     report.training_budget = *report.training_budget / *report.eval_episodes * *report.eval_episodes;
   }
   report.wall_seconds = run.wall_seconds;
+  report.aborted_episodes = static_cast<int>(history.aborted.size());
 
   // Trials and the training budget they consume.
   for (const TrialRecord& trial : history.trials) {

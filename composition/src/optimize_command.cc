@@ -185,7 +185,8 @@ void PrintOutcome(const Plan& plan, const OptimizeSummary& outcome) {
         .Key("ending").String(ending)
         .Key("trials").Integer(outcome.trials)
         .Key("training_episodes").Integer(outcome.training_episodes)
-        .Key("episodes_run").Integer(outcome.episodes_run);
+        .Key("episodes_run").Integer(outcome.episodes_run)
+        .Key("episodes_aborted").Integer(outcome.episodes_aborted);
     for (const auto& [key, evaluation] :
          {std::pair{"base", outcome.base}, std::pair{"incumbent", outcome.incumbent}}) {
       out.Key(key);

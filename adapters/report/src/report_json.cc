@@ -73,6 +73,7 @@ Json Summary(const RunReport& r) {
   s["trials"] = Counts(r.trials);
   s["evaluations"] = r.evaluations;
   s["evaluations_complete"] = r.evaluations_complete;
+  s["aborted_episodes"] = r.aborted_episodes;
   s["wall_seconds"] = Number(r.wall_seconds);
   return s;
 }

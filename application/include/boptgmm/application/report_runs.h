@@ -110,6 +110,9 @@ struct RunReport {
   std::optional<int> eval_episodes;
   std::optional<int> deep_eval_episodes;
   TrialCounts trials;
+  /// Aborted episode attempts stored (the robot was lost, halted or
+  /// faulted; each was run again and counts only then).
+  int aborted_episodes = 0;
   /// Deep evaluations stored (complete or not), the base included.
   int evaluations = 0;
   int evaluations_complete = 0;
