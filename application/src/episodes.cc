@@ -100,7 +100,7 @@ std::vector<EpisodeOutcome> RunEpisodes(const EnvironmentFactory& environments,
   executor.ForEach(static_cast<int>(seeds.size()), [&](int index, int worker) {
     auto& environment = worker_environments[static_cast<std::size_t>(worker)];
     auto& controller = worker_controllers[static_cast<std::size_t>(worker)];
-    if (!environment) environment = environments.Create();
+    if (!environment) environment = environments.Create(worker);
     if (!controller) controller = controllers();
     outcomes[static_cast<std::size_t>(index)] =
         RunEpisode(*environment, *controller, seeds[static_cast<std::size_t>(index)], options);
