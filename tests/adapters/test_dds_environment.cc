@@ -291,7 +291,7 @@ TEST_CASE("DDS: Halt from another thread wakes a Step blocked on a silent robot"
   CHECK(environment->Step(Eigen::Vector3d(0.02, 0.0, 0.0)).status == EpisodeStatus::kRunning);
 }
 
-TEST_CASE("DDS: a robot that goes away mid-episode aborts it as lost, and Reset then refuses",
+TEST_CASE("DDS: a robot that goes away mid-episode aborts it as lost; Reset waits for it to return",
           "[adapters][dds]") {
   auto robot = std::make_unique<TestRobot>(RobotOn(76, "cell1"));
   DdsRobotConfig config = ConfigFor(76, "cell1");
@@ -316,7 +316,18 @@ TEST_CASE("DDS: a robot that goes away mid-episode aborts it as lost, and Reset 
   CHECK_THAT(environment->FailureMessage(),
              Contains("lost robot cell1: its robot_status writer on rt/cell1/robot_status is no "
                       "longer alive"));
-  CHECK_THROWS_WITH(environment->Reset(6), Contains("robot cell1 is gone"));
+  // Reset waits for the robot to come back (here: it does not).
+  CHECK_THROWS_WITH(environment->Reset(6),
+                    Contains("no robot answered on DDS domain 76 at rt/cell1/robot_status"));
+  // A robot that comes back is used again by the same environment, and the
+  // episode is the seed's.
+  robot = std::make_unique<TestRobot>(RobotOn(76, "cell1"));
+  const Observation first = environment->Reset(6);
+  double x = 0.0, y = 0.0, z = 0.0;
+  TestRobot::StartOf(6, &x, &y, &z);
+  CHECK(first.p_object_ee == Eigen::Vector3d(x, y, z));
+  CHECK(environment->Step(Eigen::Vector3d(0.02, 0.0, 0.0)).status == EpisodeStatus::kRunning);
+  CHECK(robot->steps_taken() == 1);
 }
 
 TEST_CASE("DDS: several cells, one environment each, run at once", "[adapters][dds]") {

@@ -210,8 +210,7 @@ class DdsEnvironment final : public Environment {
     Attach(e, e.robot_status.get(), kWakeRobotLiveliness);
     entities_ = std::move(entities);
     try {
-      AwaitRobot();
-      AwaitMatches();
+      Connect();
     } catch (...) {
       entities_.reset();
       throw;
@@ -251,78 +250,21 @@ class DdsEnvironment final : public Environment {
   // ---- episodes ----------------------------------------------------------
 
   Observation DoReset(std::uint64_t episode_seed) override {
-    Entities& e = *entities_;
     failure_[0] = '\0';
-    (void)dds_set_guardcondition(e.halt_guard.get(), false);
-    ResetStateBuffers();
-    fault_seen_ = false;
-    lost_seen_ = false;
-    // A robot lost during the last episode does not announce it again.
-    dds_liveliness_changed_status_t liveliness{};
-    Check(dds_get_liveliness_changed_status(e.robot_status.get(), &liveliness),
-          "read the liveliness of " + Topic(config_.topics.robot_status));
-    if (liveliness.alive_count == 0) {
-      throw DdsRobotError("robot " + namespace_ + " is gone: its robot_status writer on " +
-                          Where(config_.topics.robot_status,
-                                boptgmm_msgs_msg_dds__RobotStatus__desc.m_typename) +
-                          " is no longer alive");
-    }
-
-    const std::uint64_t id = ++request_id_;
-    ResetRequestSample request{};
-    request.request_id = id;
-    request.episode_seed = episode_seed;
-    request.task = const_cast<char*>(info_.name.c_str());
-    Check(dds_write(e.reset_request.get(), &request), "write " + Topic(config_.topics.reset_request));
-
-    // The reply, up to reset_timeout (a person may be resetting the scene).
-    const auto reply_deadline =
-        SteadyClock::now() + std::chrono::duration_cast<SteadyClock::duration>(config_.reset_timeout);
-    awaiting_reply_ = true;
-    struct ReplyDone {
-      bool* flag;
-      ~ReplyDone() { *flag = false; }
-    } reply_done{&awaiting_reply_};
-    bool replied = TakeReply(id, episode_seed);
-    while (!replied) {
-      const int woke = Wait(reply_deadline);
-      // State published before the reply (a real-time robot holding still)
-      // is taken so that it does not keep the waitset awake.
-      (void)TakeCompleteSample();
-      if (woke < 0) {
-        throw DdsRobotError("robot " + namespace_ + " did not answer reset request " +
-                            std::to_string(id) + " (episode seed " + std::to_string(episode_seed) +
-                            ") on " + Where(config_.topics.reset_reply,
-                                            boptgmm_msgs_msg_dds__ResetReply__desc.m_typename) +
-                            " within " + SecondsText(config_.reset_timeout));
+    (void)dds_set_guardcondition(entities_->halt_guard.get(), false);
+    // A robot that went away since the last episode (a crash, a restart) is
+    // waited for again as Configure does, and one lost during the reset is
+    // asked again: the reset is a function of the seed alone, so a
+    // restarted robot gives the same episode.
+    constexpr int kAttempts = 3;
+    for (int attempt = 1;; ++attempt) {
+      if (!RobotAlive()) Connect();
+      if (TryReset(episode_seed)) break;
+      if (attempt == kAttempts) {
+        throw DdsRobotError("robot " + namespace_ + " went away during " +
+                            std::to_string(kAttempts) + " resets in a row for episode seed " +
+                            std::to_string(episode_seed) + ": " + failure_);
       }
-      if (halt_woke_) {
-        throw DdsRobotError("reset of robot " + namespace_ + " (episode seed " +
-                            std::to_string(episode_seed) + ") stopped by Halt");
-      }
-      if (lost_seen_ || fault_seen_) throw DdsRobotError(std::string("reset of robot ") + namespace_ +
-                                                         " failed: " + failure_);
-      replied = TakeReply(id, episode_seed);
-    }
-
-    // Then the step-0 sample, stamped first_stamp on all three topics.
-    answered_stamp_.store(first_stamp_ - 1, std::memory_order_release);
-    const auto sample_deadline = SteadyClock::now() +
-        std::chrono::duration_cast<SteadyClock::duration>(config_.state_timeout);
-    while (!TakeCompleteSample()) {
-      const int woke = Wait(sample_deadline);
-      if (woke < 0) {
-        throw DdsRobotError("robot " + namespace_ + " accepted the reset for episode seed " +
-                            std::to_string(episode_seed) + " but sent no complete first state (" +
-                            StampsText() + ") within " + SecondsText(config_.state_timeout) +
-                            " (--state-timeout)");
-      }
-      if (halt_woke_) {
-        throw DdsRobotError("reset of robot " + namespace_ + " (episode seed " +
-                            std::to_string(episode_seed) + ") stopped by Halt");
-      }
-      if (lost_seen_ || fault_seen_) throw DdsRobotError(std::string("reset of robot ") + namespace_ +
-                                                         " failed: " + failure_);
     }
     const char* bad = NonFiniteField();
     if (bad != nullptr) {
@@ -340,6 +282,73 @@ class DdsEnvironment final : public Environment {
     last_ = first;
     Answer();
     return first;
+  }
+
+  // Sends one reset request, then waits for its reply and the step-0
+  // sample (stamped first_stamp on all three topics). False when the robot
+  // was lost meanwhile; throws for a refusal, a fault, a timeout or a Halt.
+  bool TryReset(std::uint64_t episode_seed) {
+    Entities& e = *entities_;
+    ResetStateBuffers();
+    fault_seen_ = false;
+    lost_seen_ = false;
+    const std::uint64_t id = ++request_id_;
+    ResetRequestSample request{};
+    request.request_id = id;
+    request.episode_seed = episode_seed;
+    request.task = const_cast<char*>(info_.name.c_str());
+    Check(dds_write(e.reset_request.get(), &request), "write " + Topic(config_.topics.reset_request));
+    const std::string which = "reset request " + std::to_string(id) + " (episode seed " +
+                              std::to_string(episode_seed) + ")";
+    const auto stopped = [&] {
+      if (halt_woke_) throw DdsRobotError("robot " + namespace_ + ": " + which + " stopped by Halt");
+      if (fault_seen_) throw DdsRobotError(std::string(failure_) + " during " + which);
+      return lost_seen_;
+    };
+
+    // The reply, up to reset_timeout (a person may be resetting the scene).
+    const auto reply_deadline =
+        SteadyClock::now() + std::chrono::duration_cast<SteadyClock::duration>(config_.reset_timeout);
+    awaiting_reply_ = true;
+    struct ReplyDone {
+      bool* flag;
+      ~ReplyDone() { *flag = false; }
+    } reply_done{&awaiting_reply_};
+    while (!TakeReply(id, episode_seed)) {
+      const int woke = Wait(reply_deadline);
+      // State published before the reply (a real-time robot holding still)
+      // is taken so that it does not keep the waitset awake.
+      (void)TakeCompleteSample();
+      if (stopped()) return false;
+      if (woke < 0) {
+        throw DdsRobotError("robot " + namespace_ + " did not answer " + which + " on " +
+                            Where(config_.topics.reset_reply,
+                                  boptgmm_msgs_msg_dds__ResetReply__desc.m_typename) +
+                            " within " + SecondsText(config_.reset_timeout) + " (--reset-timeout)");
+      }
+    }
+    awaiting_reply_ = false;
+
+    answered_stamp_.store(first_stamp_ - 1, std::memory_order_release);
+    const auto sample_deadline = SteadyClock::now() +
+        std::chrono::duration_cast<SteadyClock::duration>(config_.state_timeout);
+    while (!TakeCompleteSample()) {
+      const int woke = Wait(sample_deadline);
+      if (stopped()) return false;
+      if (woke < 0) {
+        throw DdsRobotError("robot " + namespace_ + " accepted " + which +
+                            " but sent no complete first state (" + StampsText() + ") within " +
+                            SecondsText(config_.state_timeout) + " (--state-timeout)");
+      }
+    }
+    return true;
+  }
+
+  bool RobotAlive() const {
+    dds_liveliness_changed_status_t liveliness{};
+    Check(dds_get_liveliness_changed_status(entities_->robot_status.get(), &liveliness),
+          "read the liveliness of " + Topic(config_.topics.robot_status));
+    return liveliness.alive_count > 0;
   }
 
   StepResult DoStep(const Eigen::Vector3d& v_object_ee) noexcept override {
@@ -461,10 +470,16 @@ class DdsEnvironment final : public Environment {
       while (dds_take(e.robot_status.get(), buffer, &info, 1, 1) > 0) {
         if (info.valid_data && info.instance_state == DDS_IST_ALIVE) {
           CheckRobotStatus();
+          RememberRobot(info.publication_handle);
           return;
         }
       }
       if (Wait(deadline) < 0) break;
+      if (halt_woke_) {
+        throw DdsRobotError("robot " + namespace_ + ": stopped by Halt while waiting for it");
+      }
+      // A robot publishing state while idle must not keep the waitset awake.
+      (void)TakeCompleteSample();
     }
     ScanPublications();
     std::string message = "no robot answered on " +
@@ -535,6 +550,7 @@ class DdsEnvironment final : public Environment {
   // the robot's topics whose type is not ours.
   void ScanPublications() {
     const Entities& e = *entities_;
+    if (!e.publications) return;  // deleted after Configure
     void* buffer[16] = {};
     dds_sample_info_t infos[16];
     // This environment's own writers are no robot's.
@@ -572,9 +588,67 @@ class DdsEnvironment final : public Environment {
     }
   }
 
+  // The participant behind the robot_status sample just taken: only its
+  // endpoints count as matched (a robot that crashed a moment ago lingers
+  // in discovery until its lease ends).
+  void RememberRobot(dds_instance_handle_t publication) {
+    dds_builtintopic_endpoint_t* endpoint =
+        dds_get_matched_publication_data(entities_->robot_status.get(), publication);
+    if (endpoint == nullptr) {
+      robot_known_ = false;  // gone again at once: AwaitMatches will find out
+      return;
+    }
+    robot_participant_ = endpoint->participant_key;
+    robot_known_ = true;
+    dds_builtintopic_free_endpoint(endpoint);
+  }
+
+  // True when one of the endpoints matched with `entity` belongs to the
+  // robot's participant.
+  bool MatchedWithRobot(dds_entity_t entity, bool writer) const {
+    dds_instance_handle_t handles[16];
+    const dds_return_t n = writer ? dds_get_matched_subscriptions(entity, handles, 16)
+                                  : dds_get_matched_publications(entity, handles, 16);
+    Check(n, "list matched endpoints");
+    for (dds_return_t i = 0; i < std::min<dds_return_t>(n, 16); ++i) {
+      dds_builtintopic_endpoint_t* endpoint =
+          writer ? dds_get_matched_subscription_data(entity, handles[i])
+                 : dds_get_matched_publication_data(entity, handles[i]);
+      if (endpoint == nullptr) continue;
+      const bool robot = robot_known_ && std::memcmp(&endpoint->participant_key,
+                                                     &robot_participant_,
+                                                     sizeof robot_participant_) == 0;
+      dds_builtintopic_free_endpoint(endpoint);
+      if (robot) return true;
+    }
+    return false;
+  }
+
+  // Waits for a live robot whose endpoints all match ours (each step up to
+  // robot_timeout); a robot that vanishes meanwhile is waited for again.
+  void Connect() {
+    awaiting_robot_ = true;
+    struct Done {
+      bool* flag;
+      ~Done() { *flag = false; }
+    } done{&awaiting_robot_};
+    constexpr int kRounds = 3;
+    for (int round = 1;; ++round) {
+      AwaitRobot();
+      if (AwaitMatches()) return;
+      if (round == kRounds) {
+        throw DdsRobotError("robot " + namespace_ + " on DDS domain " +
+                            std::to_string(config_.domain_id) + " went away " +
+                            std::to_string(kRounds) +
+                            " times while connecting (is it restarting in a loop?)");
+      }
+    }
+  }
+
   // Waits until the robot's endpoints match ours: a best-effort state
-  // sample or a command written before the match would be lost.
-  void AwaitMatches() {
+  // sample or a command written before the match would be lost. False
+  // when the robot went away meanwhile.
+  bool AwaitMatches() {
     const auto deadline =
         SteadyClock::now() + std::chrono::duration_cast<SteadyClock::duration>(config_.robot_timeout);
     const Entities& e = *entities_;
@@ -603,23 +677,13 @@ class DdsEnvironment final : public Environment {
     for (;;) {
       const Endpoint* unmatched = nullptr;
       for (const Endpoint& endpoint : endpoints) {
-        std::uint32_t count = 0;
-        if (endpoint.writer) {
-          dds_publication_matched_status_t status{};
-          Check(dds_get_publication_matched_status(endpoint.entity, &status), "read match status");
-          count = status.current_count;
-        } else {
-          dds_subscription_matched_status_t status{};
-          Check(dds_get_subscription_matched_status(endpoint.entity, &status),
-                "read match status");
-          count = status.current_count;
-        }
-        if (count == 0) {
+        if (!MatchedWithRobot(endpoint.entity, endpoint.writer)) {
           unmatched = &endpoint;
           break;
         }
       }
-      if (unmatched == nullptr) return;
+      if (unmatched == nullptr) return true;
+      if (!RobotAlive()) return false;
       ScanPublications();
       if (SteadyClock::now() >= deadline) {
         throw DdsRobotError(
@@ -672,8 +736,8 @@ class DdsEnvironment final : public Environment {
   }
 
   void TakeRobotStatus() noexcept {
-    // During Configure the status is taken by AwaitRobot itself.
-    if (state() == EnvironmentState::kUnconfigured) return;
+    // While connecting, AwaitRobot takes the status itself.
+    if (awaiting_robot_) return;
     void* buffer[1] = {&status_};
     dds_sample_info_t info{};
     while (dds_take(entities_->robot_status.get(), buffer, &info, 1, 1) > 0) {
@@ -689,7 +753,7 @@ class DdsEnvironment final : public Environment {
   void CheckLiveliness() noexcept {
     dds_liveliness_changed_status_t status{};
     if (dds_get_liveliness_changed_status(entities_->robot_status.get(), &status) < 0) return;
-    if (state() == EnvironmentState::kUnconfigured) return;
+    if (awaiting_robot_) return;
     if (status.alive_count == 0 && !lost_seen_) {
       lost_seen_ = true;
       std::snprintf(failure_, sizeof failure_,
@@ -916,6 +980,9 @@ class DdsEnvironment final : public Environment {
   Observation last_;
   bool halt_woke_ = false;
   bool awaiting_reply_ = false;
+  bool awaiting_robot_ = false;
+  bool robot_known_ = false;
+  dds_guid_t robot_participant_{};
   bool fault_seen_ = false;
   bool lost_seen_ = false;
   char failure_[640] = "";
