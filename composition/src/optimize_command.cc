@@ -27,6 +27,7 @@
 #include "component_graph.h"
 #include "boptgmm/infrastructure/progress.h"
 #include "boptgmm/infrastructure/signals.h"
+#include "boptgmm/infrastructure/terminal_operator.h"
 #include "cli.h"
 #include "optimize_commands.h"
 #include "optimize_plan.h"
@@ -99,6 +100,7 @@ struct Wiring {
   std::unique_ptr<EnvironmentFactory> environments;
   std::unique_ptr<ThreadPoolExecutor> executor;
   std::unique_ptr<ConsoleProgress> progress;
+  std::unique_ptr<TerminalOperator> cell_operator;
   BasePolicy base;
   std::unique_ptr<OptimizeRun> use_case;
 };
@@ -160,11 +162,18 @@ void AddComponents(ComponentGraph& graph, Wiring& w, Plan& plan) {
                   std::cerr, ConsoleProgressOptions{.interactive = isatty(STDERR_FILENO) == 1});
             },
             [&] { w.progress.reset(); });
-  graph.Add("optimize", {"trial-store:sqlite", environment, "thread-pool", "clock",
-                         "signal-handler", "progress", "base-policy"},
+  graph.Add("cell-operator:terminal", {"logger"},
             [&] {
-              w.use_case = std::make_unique<OptimizeRun>(OptimizePorts{
-                  *w.store, *w.environments, *w.executor, *w.clock, *w.signals, *w.progress});
+              w.cell_operator = std::make_unique<TerminalOperator>(
+                  std::cin, std::cerr, TerminalOperatorOptions{.on_fault = plan.robot.on_fault});
+            },
+            [&] { w.cell_operator.reset(); });
+  graph.Add("optimize", {"trial-store:sqlite", environment, "thread-pool", "clock",
+                         "signal-handler", "progress", "base-policy", "cell-operator:terminal"},
+            [&] {
+              w.use_case = std::make_unique<OptimizeRun>(
+                  OptimizePorts{*w.store, *w.environments, *w.executor, *w.clock, *w.signals,
+                                *w.progress, w.cell_operator.get()});
             },
             [&] { w.use_case.reset(); });
 }

@@ -69,11 +69,20 @@ void AddRobotOptions(po::options_description& options) {
        "with --robot dds: how long a reset may take (a person may be resetting the scene)")
       ("scene-reset-by-operator", po::bool_switch()->default_value(false),
        "with --robot dds: a person resets the scene before every episode (asked on the "
-       "terminal)");
+       "terminal)")
+      ("on-fault", po::value<std::string>()->value_name("WHAT")->default_value("ask"),
+       "after an aborted episode (robot lost or faulted): ask (on the terminal: Enter runs it "
+       "again, q stops), retry (run it again, at most 5 times in a row) or stop; a stopped "
+       "run can be resumed");
 }
 
 RobotChoice ReadRobotOptions(const Invocation& in) {
   RobotChoice robot;
+  try {
+    robot.on_fault = FaultPolicyFromString(Get<std::string>(in, "on-fault"));
+  } catch (const InvalidArgument& e) {
+    throw UsageError(std::string("--on-fault: ") + e.what());
+  }
   const std::string kind = Get<std::string>(in, "robot");
   if (kind == "mujoco") {
     for (const char* flag : kDdsFlags) {

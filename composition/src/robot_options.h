@@ -11,6 +11,7 @@
 #include "boptgmm/adapters/dds/dds_robot.h"
 #include "boptgmm/adapters/mujoco/mujoco_tasks.h"
 #include "boptgmm/application/ports/environment.h"
+#include "boptgmm/infrastructure/terminal_operator.h"
 #include "cli.h"
 
 namespace boptgmm::cli {
@@ -21,6 +22,8 @@ struct RobotChoice {
   Kind kind = Kind::kMujoco;
   /// With kDds: everything but `expected`, which comes from the task.
   DdsRobotConfig dds;
+  /// What the terminal operator does after an aborted episode (--on-fault).
+  FaultPolicy on_fault = FaultPolicy::kAsk;
   /// The worker threads the robots need: one per cell (0 for MuJoCo: the
   /// --threads flag decides).
   int Cells() const {
@@ -29,7 +32,7 @@ struct RobotChoice {
 };
 
 /// --robot, --robots, --dds-domain, --dds-config, --robot-timeout,
-/// --state-timeout, --reset-timeout and --scene-reset-by-operator.
+/// --state-timeout, --reset-timeout, --scene-reset-by-operator and --on-fault.
 void AddRobotOptions(po::options_description& options);
 
 /// Reads the robot options.
