@@ -28,8 +28,10 @@ struct TestRobotOptions {
   double success_threshold = 0.1;
   std::string progress_unit = "m";
   std::uint32_t protocol_version = 1;
-  /// At this step (>= 1), ee_pose.position.x is NaN.
+  /// At this step (>= 1), ee_pose.position.x is NaN ...
   int nan_at_step = -1;
+  /// ... in this many episodes (the first ones to reach it; -1: all).
+  int nan_episodes = -1;
   /// At this step, robot_status reports a fault ("gripper jammed").
   int fault_at_step = -1;
   /// After this step, no state is published (the robot keeps its status).
@@ -141,8 +143,10 @@ class TestRobot {
     geometry_msgs_msg_dds__PoseStamped_ pose{};
     pose.header.stamp = stamp;
     pose.header.frame_id = const_cast<char*>("object");
-    pose.pose.position.x = step_ == options_.nan_at_step ? std::numeric_limits<double>::quiet_NaN()
-                                                         : x_;
+    const bool nan = step_ == options_.nan_at_step &&
+                     (options_.nan_episodes < 0 || nans_sent_ < options_.nan_episodes);
+    if (nan) ++nans_sent_;
+    pose.pose.position.x = nan ? std::numeric_limits<double>::quiet_NaN() : x_;
     pose.pose.position.y = y_;
     pose.pose.position.z = z_;
     pose.pose.orientation.w = 1.0;
@@ -263,6 +267,7 @@ class TestRobot {
   double x_ = 0.0, y_ = 0.0, z_ = 0.0, vx_ = 0.0;
   bool in_episode_ = false;
   bool faulted_ = false;
+  int nans_sent_ = 0;
   std::atomic<int> steps_taken_{0};
   std::atomic<int> resets_{0};
   std::atomic<double> last_command_x_{0.0};

@@ -13,3 +13,9 @@ boptgmm_add_test(test_integration_report SOURCES test_report_cli.cc
 add_dependencies(test_integration_report bopt-gmm)
 boptgmm_add_test(test_integration_threads SOURCES test_threads_cli.cc LIBS boptgmm::infrastructure)
 add_dependencies(test_integration_threads bopt-gmm)
+# Robots over DDS: bopt-gmm against bopt-gmm-simbot processes and in-test
+# peers on loopback (the raw-DDS peers use the adapter's entity layer).
+find_package(SQLite3 REQUIRED)
+boptgmm_add_test(test_integration_dds SOURCES test_dds_cli.cc
+  LIBS boptgmm_dds_internal boptgmm::adapter_mujoco SQLite::SQLite3)
+add_dependencies(test_integration_dds bopt-gmm bopt-gmm-simbot)

@@ -1,0 +1,394 @@
+// bopt-gmm optimize --robot dds against real bopt-gmm-simbot processes on
+// loopback, each test on its own DDS domain (90-119): the stored history
+// equals the in-process run bit for bit (one cell and two), a real-time
+// robot gives a close result, kills of the optimiser or of the robot lose
+// nothing and count nothing twice, and a missing, misnamed, stale, NaN or
+// faulted robot gives a clear error or an aborted episode, never a counted
+// failure. Every process is killed when its test ends.
+
+#include <chrono>
+#include <cmath>
+#include <filesystem>
+#include <random>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <catch2/catch.hpp>
+
+#include "adapters/dds_test_robot.h"
+#include "boptgmm/adapters/mujoco/mujoco_tasks.h"
+#include "integration/dds_processes.h"
+
+namespace boptgmm::testing {
+namespace {
+
+using Catch::Matchers::Contains;
+
+// A short run with a new incumbent (seed 1: two deep evaluations).
+const std::vector<std::string> kRun = {"optimize",          "--task",        "drawer",
+                                       "--episodes",        "120",           "--eval-episodes",
+                                       "4",                 "--deep-eval-episodes", "12",
+                                       "--seed",            "1",             "--run",
+                                       "r"};
+
+std::vector<std::string> Join(std::vector<std::string> a, const std::vector<std::string>& b) {
+  a.insert(a.end(), b.begin(), b.end());
+  return a;
+}
+
+// The in-process run of kRun into `db`.
+std::vector<std::string> InProcessHistory(const TempDir& dir, const std::string& db) {
+  std::string log;
+  REQUIRE(RunBoptGmm(dir, Join(kRun, {"--db", db, "--threads", "2"}), 300, &log) == 0);
+  return StoredHistory(dir / db);
+}
+
+std::int64_t CountRows(const std::filesystem::path& db, const std::string& table) {
+  if (!std::filesystem::exists(db)) return 0;
+  const std::vector<std::string> rows = StoredRows(db, "SELECT count(*) FROM " + table);
+  return rows.empty() ? 0 : std::stoll(rows.front());
+}
+
+// Waits (up to 120 s) until `db` holds at least `count` counted episodes.
+void AwaitEpisodes(const std::filesystem::path& db, std::int64_t count) {
+  const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(120);
+  while (std::chrono::steady_clock::now() < until) {
+    try {
+      if (CountRows(db, "episodes") >= count) return;
+    } catch (...) {
+      // The file exists before its tables do.
+    }
+    std::this_thread::sleep_for(std::chrono::milliseconds(20));
+  }
+  FAIL("fewer than " << count << " episodes stored in " << db << " after 120 s");
+}
+
+TEST_CASE("optimize --robot dds against lock-step simbots stores the in-process run bit for bit",
+          "[integration][dds]") {
+  TempDir dir;
+  const std::vector<std::string> expected = InProcessHistory(dir, "mujoco.db");
+  REQUIRE(CountRows(dir / "mujoco.db", "episodes") == 120 + 2 * 12);
+  SECTION("one cell") {
+    ChildProcess simbot(SimbotArgs(90, "cell1"), dir / "simbot.log");
+    std::string log;
+    REQUIRE(RunBoptGmm(dir, Join(Join(kRun, {"--db", "one.db"}), DdsFlags(90, "cell1")), 300,
+                       &log) == 0);
+    INFO(log);
+    CHECK(StoredHistory(dir / "one.db") == expected);
+    CHECK(CountRows(dir / "one.db", "aborted_episodes") == 0);
+  }
+  SECTION("two cells") {
+    ChildProcess a(SimbotArgs(91, "lab/a"), dir / "a.log");
+    ChildProcess b(SimbotArgs(91, "lab/b"), dir / "b.log");
+    std::string log;
+    REQUIRE(RunBoptGmm(dir, Join(Join(kRun, {"--db", "two.db"}), DdsFlags(91, "lab/a,lab/b")),
+                       300, &log) == 0);
+    INFO(log);
+    CHECK(StoredHistory(dir / "two.db") == expected);
+    // Both cells ran episodes (the simbot's summary: "stopped after N
+    // episodes, M steps").
+    REQUIRE(a.Terminate() == 0);
+    REQUIRE(b.Terminate() == 0);
+    for (const std::string& summary : {a.log(), b.log()}) {
+      INFO(summary);
+      const std::size_t at = summary.find("stopped after ");
+      REQUIRE(at != std::string::npos);
+      CHECK(std::stoi(summary.substr(at + 14)) >= 20);
+    }
+  }
+}
+
+TEST_CASE("a real-time simbot gives a result close to the in-process run", "[integration][dds]") {
+  // In real time the robot steps on its own clock with the newest command;
+  // a command that arrives after the robot's tick is applied one period
+  // late, so trajectories differ from the lock-step ones by a little, and a
+  // borderline episode may end the other way. The base policy's deep
+  // evaluation (same policy, same 12 seeds) is the comparable number.
+  TempDir dir;
+  const std::vector<std::string> short_run = {
+      "optimize", "--task", "drawer", "--episodes", "8", "--eval-episodes", "4",
+      "--deep-eval-episodes", "24", "--seed", "1", "--run", "r"};
+  std::string log;
+  REQUIRE(RunBoptGmm(dir, Join(short_run, {"--db", "mujoco.db", "--threads", "1"}), 300, &log) ==
+          0);
+  // Robot time runs 10x the wall clock: 300 steps/s, 3.3 ms a period.
+  ChildProcess simbot(SimbotArgs(92, "rt", {"--mode", "real-time", "--time-scale", "10"}),
+                      dir / "simbot.log");
+  REQUIRE(RunBoptGmm(dir, Join(Join(short_run, {"--db", "rt.db"}), DdsFlags(92, "rt")), 300,
+                     &log) == 0);
+  INFO(log);
+  const std::string base = "SELECT successes FROM evaluations WHERE number = 0";
+  const int in_process = std::stoi(StoredRows(dir / "mujoco.db", base).front());
+  const int real_time = std::stoi(StoredRows(dir / "rt.db", base).front());
+  INFO("base policy successes of 24: in-process " << in_process << ", real-time " << real_time);
+  CHECK(std::abs(in_process - real_time) <= 4);
+  const std::string steps =
+      "SELECT avg(steps) FROM episodes WHERE episode_set = 'evaluation' AND owner = 0";
+  const double in_process_steps = std::stod(StoredRows(dir / "mujoco.db", steps).front());
+  const double real_time_steps = std::stod(StoredRows(dir / "rt.db", steps).front());
+  INFO("mean steps: in-process " << in_process_steps << ", real-time " << real_time_steps);
+  CHECK(std::abs(in_process_steps - real_time_steps) <= 0.15 * in_process_steps);
+  WARN("real-time simbot at 10x: base policy " << real_time << "/24 vs in-process " << in_process
+                                               << "/24; mean steps " << real_time_steps << " vs "
+                                               << in_process_steps);
+}
+
+// An in-test subscriber to one robot's ee_pose and episode_state.
+class RobotWatcher {
+ public:
+  RobotWatcher(int domain, const std::string& name_space)
+      : participant_(domain, dds::LoopbackConfig()),
+        pose_topic_(participant_, geometry_msgs_msg_dds__PoseStamped__desc,
+                    dds::TopicName(name_space, "ee_pose"), dds::StateQos()),
+        state_topic_(participant_, boptgmm_msgs_msg_dds__EpisodeState__desc,
+                     dds::TopicName(name_space, "episode_state"), dds::StateQos()),
+        pose_(participant_, pose_topic_, dds::StateQos()),
+        state_(participant_, state_topic_, dds::StateQos()) {}
+
+  // The newest pose within `seconds`, false when none came.
+  bool NextPose(double seconds, Eigen::Vector3d* p) {
+    dds::OwnedSample<geometry_msgs_msg_dds__PoseStamped_> sample(
+        geometry_msgs_msg_dds__PoseStamped__desc);
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    while (std::chrono::steady_clock::now() < until) {
+      if (pose_.Take(&sample.value()) == 1) {
+        const auto& q = sample.value().pose.position;
+        *p = Eigen::Vector3d(q.x, q.y, q.z);
+        return true;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return false;
+  }
+
+  // Waits up to `seconds` for a running episode's state at a step in
+  // [low, high].
+  bool AwaitRunningStep(std::uint32_t low, std::uint32_t high, double seconds) {
+    dds::OwnedSample<boptgmm_msgs_msg_dds__EpisodeState_> sample(
+        boptgmm_msgs_msg_dds__EpisodeState__desc);
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    while (std::chrono::steady_clock::now() < until) {
+      if (state_.Take(&sample.value()) == 1 && sample.value().status == 0 &&
+          sample.value().step >= low && sample.value().step <= high) {
+        return true;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(1));
+    }
+    return false;
+  }
+
+  // Waits up to `seconds` for an episode_state with `status`; its message.
+  bool AwaitStatus(int status, double seconds, std::string* message) {
+    dds::OwnedSample<boptgmm_msgs_msg_dds__EpisodeState_> sample(
+        boptgmm_msgs_msg_dds__EpisodeState__desc);
+    const auto until = std::chrono::steady_clock::now() + std::chrono::duration<double>(seconds);
+    while (std::chrono::steady_clock::now() < until) {
+      if (state_.Take(&sample.value()) == 1 && sample.value().status == status) {
+        *message = sample.value().message;
+        return true;
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(5));
+    }
+    return false;
+  }
+
+ private:
+  dds::Participant participant_;
+  dds::Topic pose_topic_;
+  dds::Topic state_topic_;
+  dds::Reader pose_;
+  dds::Reader state_;
+};
+
+TEST_CASE("kill -9 of the optimiser: the simbot stops the finger, resume continues bit-identically",
+          "[integration][dds]") {
+  TempDir dir;
+  const std::vector<std::string> expected = InProcessHistory(dir, "mujoco.db");
+  SECTION("lock-step: the robot ends the episode as 'controller lost' and resume is exact") {
+    ChildProcess simbot(SimbotArgs(93, "cell"), dir / "simbot.log");
+    RobotWatcher watcher(93, "cell");
+    {
+      ChildProcess optimiser(
+          Join(Join(Join({kBoptGmmBinary}, kRun), {"--db", "killed.db"}), DdsFlags(93, "cell")),
+          dir / "optimiser.log", dir.path());
+      AwaitEpisodes(dir / "killed.db", 30);
+      // Mid-episode: a step well before any episode's end.
+      REQUIRE(watcher.AwaitRunningStep(20, 300, 60.0));
+      optimiser.Kill();  // SIGKILL: no goodbye on DDS
+    }
+    // The heartbeat's liveliness lease (1 s) expires; the robot ends the
+    // episode it was in and holds still.
+    std::string message;
+    REQUIRE(watcher.AwaitStatus(5, 15.0, &message));
+    CHECK(message == "controller lost: its heartbeat's liveliness expired");
+    Eigen::Vector3d before = Eigen::Vector3d::Zero();
+    Eigen::Vector3d after = Eigen::Vector3d::Ones();
+    REQUIRE(watcher.NextPose(5.0, &before));
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    REQUIRE(watcher.NextPose(5.0, &after));
+    CHECK(before == after);
+    std::string log;
+    REQUIRE(RunBoptGmm(dir, Join({"resume", "--run", "r", "--db", "killed.db"},
+                                 DdsFlags(93, "cell")),
+                       300, &log) == 0);
+    INFO(log);
+    CHECK(StoredHistory(dir / "killed.db") == expected);
+  }
+  SECTION("real time: the robot's watchdog stops the finger") {
+    ChildProcess simbot(SimbotArgs(94, "cell", {"--mode", "real-time", "--time-scale", "5"}),
+                        dir / "simbot.log");
+    RobotWatcher watcher(94, "cell");
+    ChildProcess optimiser(
+        Join(Join(Join({kBoptGmmBinary}, kRun), {"--db", "rt.db"}), DdsFlags(94, "cell")),
+        dir / "optimiser.log", dir.path());
+    AwaitEpisodes(dir / "rt.db", 10);
+    optimiser.Kill();
+    // The robot keeps publishing; within its watchdog (0.2 s robot time)
+    // plus the heartbeat lease the finger stands still.
+    std::this_thread::sleep_for(std::chrono::milliseconds(1500));
+    Eigen::Vector3d before = Eigen::Vector3d::Zero();
+    Eigen::Vector3d after = Eigen::Vector3d::Ones();
+    REQUIRE(watcher.NextPose(5.0, &before));
+    std::this_thread::sleep_for(std::chrono::milliseconds(500));
+    REQUIRE(watcher.NextPose(5.0, &after));
+    CHECK(before == after);
+  }
+}
+
+TEST_CASE("kill -9 of the lock-step simbot at random moments: aborted attempts, exact history",
+          "[integration][dds]") {
+  TempDir dir;
+  const std::vector<std::string> expected = InProcessHistory(dir, "mujoco.db");
+  auto simbot = std::make_unique<ChildProcess>(SimbotArgs(100, "cell"), dir / "simbot.log");
+  ChildProcess optimiser(
+      Join(Join(Join({kBoptGmmBinary}, kRun), {"--db", "killed.db"}), DdsFlags(100, "cell")),
+      dir / "optimiser.log", dir.path());
+  // After the base policy exists (its demonstrations are recorded on the
+  // robot too, and an aborted recording attempt would change them).
+  AwaitEpisodes(dir / "killed.db", 1);
+  std::mt19937 rng(20261218);
+  std::uniform_int_distribution<int> pause_ms(200, 1500);
+  int kills = 0;
+  for (int k = 0; k < 6 && optimiser.running(); ++k) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(pause_ms(rng)));
+    simbot->Kill();
+    ++kills;
+    simbot = std::make_unique<ChildProcess>(SimbotArgs(100, "cell"),
+                                            dir / ("simbot" + std::to_string(k) + ".log"));
+  }
+  const int code = optimiser.Wait(300);
+  INFO(optimiser.log());
+  REQUIRE(code == 0);
+  CHECK(StoredHistory(dir / "killed.db") == expected);
+  const std::int64_t aborted = CountRows(dir / "killed.db", "aborted_episodes");
+  INFO(kills << " kills, " << aborted << " aborted attempts stored");
+  CHECK(kills >= 3);
+  CHECK(aborted >= 1);
+  CHECK(aborted <= kills);
+  for (const std::string& reason : StoredRows(dir / "killed.db",
+                                              "SELECT reason || ': ' || message FROM "
+                                              "aborted_episodes")) {
+    CHECK_THAT(reason, Contains("aborted: "));
+    CHECK_THAT(reason, Contains("robot cell"));
+  }
+}
+
+TEST_CASE("a robot that never appears, or under another namespace, is a clear one-line error",
+          "[integration][dds]") {
+  TempDir dir;
+  std::string log;
+  const std::vector<std::string> flags = DdsFlags(95, "cell1", "5", "1");
+  const int none = RunBoptGmm(dir, Join(Join(kRun, {"--db", "none.db"}), flags), 120, &log);
+  CHECK(none == 1);
+  CHECK(CountLines(log) == 1);
+  CHECK_THAT(log, Contains("bopt-gmm optimize: error: no robot answered on DDS domain 95 at "
+                           "rt/cell1/robot_status (type boptgmm_msgs::msg::dds_::RobotStatus_) "
+                           "within 1 s"));
+  ChildProcess simbot(SimbotArgs(95, "cell2"), dir / "simbot.log");
+  const int wrong = RunBoptGmm(dir, Join(Join(kRun, {"--db", "wrong.db"}), flags), 120, &log);
+  CHECK(wrong == 1);
+  CHECK(CountLines(log) == 1);
+  CHECK_THAT(log, Contains("under the namespace(s) cell2: check --robots (this run looks for "
+                           "'cell1')"));
+  CHECK(CountRows(dir / "wrong.db", "episodes") == 0);
+}
+
+TEST_CASE("a stale stream aborts the episode, which is run again: the history stays exact",
+          "[integration][dds]") {
+  TempDir dir;
+  const std::vector<std::string> expected = InProcessHistory(dir, "mujoco.db");
+  // 2 s without state, once, after 20000 control steps (inside the run).
+  ChildProcess simbot(SimbotArgs(96, "cell", {"--fault", "drop-state:after=20000,ms=2000"}),
+                      dir / "simbot.log");
+  const std::vector<std::string> flags = DdsFlags(96, "cell", "0.5");
+  std::string log;
+  REQUIRE(RunBoptGmm(dir, Join(Join(kRun, {"--db", "stale.db"}), flags), 300, &log) == 0);
+  INFO(log);
+  CHECK(StoredHistory(dir / "stale.db") == expected);
+  const std::vector<std::string> aborted =
+      StoredRows(dir / "stale.db", "SELECT message FROM aborted_episodes");
+  REQUIRE(aborted.size() == 1);
+  CHECK_THAT(aborted[0], Contains("stale state: robot cell sent no complete state for 0.5 s"));
+}
+
+TEST_CASE("a fault status aborts the episode and stops the run with the robot's fault text",
+          "[integration][dds]") {
+  TempDir dir;
+  ChildProcess simbot(
+      SimbotArgs(97, "cell", {"--fault", "fault-status:after=3000,message=joint 4 overheated"}),
+      dir / "simbot.log");
+  std::string log;
+  const int code = RunBoptGmm(dir, Join(Join(kRun, {"--db", "fault.db"}), DdsFlags(97, "cell")),
+                              300, &log);
+  INFO(log);
+  // The attempt is aborted and stored apart; the retry finds the robot
+  // still faulted, which Configure refuses: the run stops, resumable.
+  CHECK(code == 1);
+  CHECK_THAT(log, Contains("reports a fault: joint 4 overheated"));
+  CHECK_THAT(log, Contains("bopt-gmm resume"));
+  const std::vector<std::string> aborted =
+      StoredRows(dir / "fault.db", "SELECT message FROM aborted_episodes");
+  REQUIRE(aborted.size() == 1);
+  CHECK_THAT(aborted[0], Contains("joint 4 overheated"));
+  // Never a counted failure.
+  CHECK(CountRows(dir / "fault.db", "episodes WHERE reason = 'aborted'") == 0);
+}
+
+TEST_CASE("NaN in a state sample aborts that attempt; the episode is run again and counts once",
+          "[integration][dds]") {
+  TempDir dir;
+  std::string log;
+  // A base policy from a file: the in-test robot is a point mass, on which
+  // the drawer's scripted demonstrator would not succeed.
+  REQUIRE(RunBoptGmm(dir, {"demos", "--task", "drawer", "--count", "6", "--out", "d.csv"}, 120,
+                     &log) == 0);
+  REQUIRE(RunBoptGmm(dir, {"fit", "--demos", "d.csv", "--components", "3", "--out", "p.json"},
+                     120, &log) == 0);
+  TestRobotOptions options;
+  options.domain_id = 98;
+  options.robot_namespace = "peer";
+  options.horizon = 600;
+  options.success_threshold = DefaultTaskParameters("drawer").success_threshold;
+  options.nan_at_step = 7;
+  options.nan_episodes = 1;
+  TestRobot robot(options);
+  const std::vector<std::string> run = {"optimize", "--task", "drawer", "--policy", "p.json",
+                                        "--episodes", "8", "--eval-episodes", "4",
+                                        "--deep-eval-episodes", "4", "--run", "nan",
+                                        "--db", "nan.db"};
+  REQUIRE(RunBoptGmm(dir, Join(run, DdsFlags(98, "peer")), 300, &log) == 0);
+  INFO(log);
+  const std::vector<std::string> aborted =
+      StoredRows(dir / "nan.db", "SELECT seed, message FROM aborted_episodes");
+  REQUIRE(aborted.size() == 1);
+  CHECK_THAT(aborted[0], Contains("robot peer sent a non-finite ee_pose.pose.position at step 7"));
+  // Every episode counted once, none as aborted, the aborted one's seed among them.
+  CHECK(CountRows(dir / "nan.db", "episodes") == 8 + 4);
+  CHECK(CountRows(dir / "nan.db", "episodes WHERE reason = 'aborted'") == 0);
+  const std::string seed = aborted[0].substr(0, aborted[0].find('|'));
+  CHECK(CountRows(dir / "nan.db", "episodes WHERE seed = '" + seed + "'") == 1);
+}
+
+}  // namespace
+}  // namespace boptgmm::testing
