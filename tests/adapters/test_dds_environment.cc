@@ -61,7 +61,7 @@ std::string ConfigureError(const DdsRobotConfig& config) {
   return "(no error)";
 }
 
-TEST_CASE("DDS episodes: observations are the robot's samples, time is step × period",
+TEST_CASE("DDS episodes: observations are the robot's samples and time is step × period",
           "[adapters][dds]") {
   TestRobot robot(RobotOn(60, "cell1"));
   const auto factory = MakeDdsEnvironmentFactory(ConfigFor(60, "cell1"));
@@ -118,7 +118,7 @@ TEST_CASE("DDS episodes: observations are the robot's samples, time is step × p
   CHECK(robot.steps_taken() == 40 + 40 + 10);
 }
 
-TEST_CASE("DDS Configure: a robot that never appears names domain, topic, type and timeout",
+TEST_CASE("DDS Configure: a robot that never appears names domain and topic and type and timeout",
           "[adapters][dds]") {
   DdsRobotConfig config = ConfigFor(61, "cell1");
   config.robot_timeout = std::chrono::duration<double>(0.5);
@@ -138,7 +138,7 @@ TEST_CASE("DDS Configure: a wrong namespace names the namespaces that do answer"
   CHECK_THAT(message, Contains("under the namespace(s) lab/cell2: check --robots"));
 }
 
-TEST_CASE("DDS Configure: a robot with other parameters is refused, naming both values",
+TEST_CASE("DDS Configure: a robot with other parameters is refused naming both values",
           "[adapters][dds]") {
   struct Case {
     const char* what;
@@ -208,7 +208,7 @@ StepResult RunOut(Environment& environment, std::uint64_t seed, int* steps) {
   return result;
 }
 
-TEST_CASE("DDS episodes are aborted, with a message saying why, and zero velocity sent",
+TEST_CASE("DDS episodes are aborted with a message saying why and zero velocity sent",
           "[adapters][dds]") {
   struct Case {
     const char* what;
@@ -330,7 +330,7 @@ TEST_CASE("DDS: a robot that goes away mid-episode aborts it as lost; Reset wait
   CHECK(robot->steps_taken() == 1);
 }
 
-TEST_CASE("DDS: several cells, one environment each, run at once", "[adapters][dds]") {
+TEST_CASE("DDS: several cells with one environment each run at once", "[adapters][dds]") {
   TestRobot a(RobotOn(77, "a"));
   TestRobot b(RobotOn(77, "b"));
   DdsRobotConfig config = ConfigFor(77, "a");

@@ -50,15 +50,29 @@ std::int64_t CountRows(const std::filesystem::path& db, const std::string& table
   return rows.empty() ? 0 : std::stoll(rows.front());
 }
 
+// The counted episodes in a database another process is writing; -1 while
+// it cannot tell (no file or tables yet, a write in progress).
+std::int64_t EpisodesSoFar(const std::filesystem::path& db) {
+  sqlite3* connection = nullptr;
+  std::int64_t count = -1;
+  if (sqlite3_open_v2(db.c_str(), &connection, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK) {
+    sqlite3_stmt* statement = nullptr;
+    if (sqlite3_prepare_v2(connection, "SELECT count(*) FROM episodes", -1, &statement,
+                           nullptr) == SQLITE_OK &&
+        sqlite3_step(statement) == SQLITE_ROW) {
+      count = sqlite3_column_int64(statement, 0);
+    }
+    sqlite3_finalize(statement);
+  }
+  sqlite3_close(connection);
+  return count;
+}
+
 // Waits (up to 120 s) until `db` holds at least `count` counted episodes.
 void AwaitEpisodes(const std::filesystem::path& db, std::int64_t count) {
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(120);
   while (std::chrono::steady_clock::now() < until) {
-    try {
-      if (CountRows(db, "episodes") >= count) return;
-    } catch (...) {
-      // The file exists before its tables do.
-    }
+    if (EpisodesSoFar(db) >= count) return;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
   FAIL("fewer than " << count << " episodes stored in " << db << " after 120 s");
@@ -201,7 +215,7 @@ class RobotWatcher {
   dds::Reader state_;
 };
 
-TEST_CASE("kill -9 of the optimiser: the simbot stops the finger, resume continues bit-identically",
+TEST_CASE("kill -9 of the optimiser: the simbot stops the finger and resume continues bit-identically",
           "[integration][dds]") {
   TempDir dir;
   const std::vector<std::string> expected = InProcessHistory(dir, "mujoco.db");
@@ -256,7 +270,7 @@ TEST_CASE("kill -9 of the optimiser: the simbot stops the finger, resume continu
   }
 }
 
-TEST_CASE("kill -9 of the lock-step simbot at random moments: aborted attempts, exact history",
+TEST_CASE("kill -9 of the lock-step simbot at random moments: aborted attempts and an exact history",
           "[integration][dds]") {
   TempDir dir;
   const std::vector<std::string> expected = InProcessHistory(dir, "mujoco.db");
@@ -270,7 +284,7 @@ TEST_CASE("kill -9 of the lock-step simbot at random moments: aborted attempts, 
   std::mt19937 rng(20261218);
   std::uniform_int_distribution<int> pause_ms(200, 1500);
   int kills = 0;
-  for (int k = 0; k < 6 && optimiser.running(); ++k) {
+  for (int k = 0; k < 10 && optimiser.running(); ++k) {
     std::this_thread::sleep_for(std::chrono::milliseconds(pause_ms(rng)));
     simbot->Kill();
     ++kills;
@@ -286,15 +300,13 @@ TEST_CASE("kill -9 of the lock-step simbot at random moments: aborted attempts, 
   CHECK(kills >= 3);
   CHECK(aborted >= 1);
   CHECK(aborted <= kills);
-  for (const std::string& reason : StoredRows(dir / "killed.db",
-                                              "SELECT reason || ': ' || message FROM "
-                                              "aborted_episodes")) {
-    CHECK_THAT(reason, Contains("aborted: "));
-    CHECK_THAT(reason, Contains("robot cell"));
+  for (const std::string& message :
+       StoredRows(dir / "killed.db", "SELECT message FROM aborted_episodes")) {
+    CHECK_THAT(message, Contains("lost robot cell") || Contains("stale state: robot cell"));
   }
 }
 
-TEST_CASE("a robot that never appears, or under another namespace, is a clear one-line error",
+TEST_CASE("a robot that never appears or answers under another namespace is a clear one-line error",
           "[integration][dds]") {
   TempDir dir;
   std::string log;
@@ -314,7 +326,7 @@ TEST_CASE("a robot that never appears, or under another namespace, is a clear on
   CHECK(CountRows(dir / "wrong.db", "episodes") == 0);
 }
 
-TEST_CASE("a stale stream aborts the episode, which is run again: the history stays exact",
+TEST_CASE("a stale stream aborts the episode which is run again: the history stays exact",
           "[integration][dds]") {
   TempDir dir;
   const std::vector<std::string> expected = InProcessHistory(dir, "mujoco.db");
@@ -355,7 +367,7 @@ TEST_CASE("a fault status aborts the episode and stops the run with the robot's 
   CHECK(CountRows(dir / "fault.db", "episodes WHERE reason = 'aborted'") == 0);
 }
 
-TEST_CASE("NaN in a state sample aborts that attempt; the episode is run again and counts once",
+TEST_CASE("NaN in a state sample aborts that attempt: the episode is run again and counts once",
           "[integration][dds]") {
   TempDir dir;
   std::string log;

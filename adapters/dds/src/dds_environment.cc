@@ -258,7 +258,7 @@ class DdsEnvironment final : public Environment {
     // restarted robot gives the same episode.
     constexpr int kAttempts = 3;
     for (int attempt = 1;; ++attempt) {
-      if (!RobotAlive()) Connect();
+      if (RobotLost()) Connect();
       if (TryReset(episode_seed)) break;
       if (attempt == kAttempts) {
         throw DdsRobotError("robot " + namespace_ + " went away during " +
@@ -342,13 +342,6 @@ class DdsEnvironment final : public Environment {
       }
     }
     return true;
-  }
-
-  bool RobotAlive() const {
-    dds_liveliness_changed_status_t liveliness{};
-    Check(dds_get_liveliness_changed_status(entities_->robot_status.get(), &liveliness),
-          "read the liveliness of " + Topic(config_.topics.robot_status));
-    return liveliness.alive_count > 0;
   }
 
   StepResult DoStep(const Eigen::Vector3d& v_object_ee) noexcept override {
@@ -599,6 +592,7 @@ class DdsEnvironment final : public Environment {
       return;
     }
     robot_participant_ = endpoint->participant_key;
+    robot_writer_ = publication;
     robot_known_ = true;
     dds_builtintopic_free_endpoint(endpoint);
   }
@@ -635,7 +629,10 @@ class DdsEnvironment final : public Environment {
     constexpr int kRounds = 3;
     for (int round = 1;; ++round) {
       AwaitRobot();
-      if (AwaitMatches()) return;
+      if (AwaitMatches()) {
+        lost_seen_ = false;
+        return;
+      }
       if (round == kRounds) {
         throw DdsRobotError("robot " + namespace_ + " on DDS domain " +
                             std::to_string(config_.domain_id) + " went away " +
@@ -683,7 +680,7 @@ class DdsEnvironment final : public Environment {
         }
       }
       if (unmatched == nullptr) return true;
-      if (!RobotAlive()) return false;
+      if (!ReadLiveliness()) return false;
       ScanPublications();
       if (SteadyClock::now() >= deadline) {
         throw DdsRobotError(
@@ -722,7 +719,7 @@ class DdsEnvironment final : public Environment {
           TakeRobotStatus();
           break;
         case kWakeRobotLiveliness:
-          CheckLiveliness();
+          (void)ReadLiveliness();
           break;
         case kWakeResetReply:
           // A late reply to an abandoned request would keep the waitset awake.
@@ -750,17 +747,42 @@ class DdsEnvironment final : public Environment {
     }
   }
 
-  void CheckLiveliness() noexcept {
+  // Reads robot_status's liveliness changes. Outside Connect the robot
+  // counts as lost (lost_seen_, failure_) when no writer is alive, when its
+  // own writer lost liveliness, or when another writer came alive (the
+  // driver restarted: the old one's lease may not have run out yet).
+  // Returns whether any writer is alive.
+  bool ReadLiveliness() noexcept {
     dds_liveliness_changed_status_t status{};
-    if (dds_get_liveliness_changed_status(entities_->robot_status.get(), &status) < 0) return;
-    if (awaiting_robot_) return;
-    if (status.alive_count == 0 && !lost_seen_) {
-      lost_seen_ = true;
-      std::snprintf(failure_, sizeof failure_,
-                    "lost robot %s: its robot_status writer on %s is no longer alive (the driver "
-                    "stopped or the network is down)",
-                    namespace_.c_str(), Topic(config_.topics.robot_status).c_str());
+    if (dds_get_liveliness_changed_status(entities_->robot_status.get(), &status) < 0) return true;
+    if (!awaiting_robot_ && !lost_seen_) {
+      const bool ours = status.last_publication_handle == robot_writer_;
+      const char* why = nullptr;
+      if (status.alive_count == 0 || (status.not_alive_count_change > 0 && ours)) {
+        why = "its robot_status writer on %s is no longer alive (the driver stopped or the "
+              "network is down)";
+      } else if (status.alive_count_change > 0 && !ours) {
+        why = "another robot_status writer came alive on %s (the driver restarted)";
+      }
+      if (why != nullptr) {
+        lost_seen_ = true;
+        const int n = std::snprintf(failure_, sizeof failure_, "lost robot %s: ", namespace_.c_str());
+        if (n > 0 && static_cast<std::size_t>(n) < sizeof failure_) {
+#pragma GCC diagnostic push
+#pragma GCC diagnostic ignored "-Wformat-nonliteral"
+          std::snprintf(failure_ + n, sizeof failure_ - static_cast<std::size_t>(n), why,
+                        Topic(config_.topics.robot_status).c_str());
+#pragma GCC diagnostic pop
+        }
+      }
     }
+    return status.alive_count > 0;
+  }
+
+  // True when the robot must be connected to again before a reset.
+  bool RobotLost() noexcept {
+    const bool alive = ReadLiveliness();
+    return lost_seen_ || !alive;
   }
 
   // Takes whatever state arrived; true when the three topics now hold one
@@ -983,6 +1005,7 @@ class DdsEnvironment final : public Environment {
   bool awaiting_robot_ = false;
   bool robot_known_ = false;
   dds_guid_t robot_participant_{};
+  dds_instance_handle_t robot_writer_ = 0;  // the robot's robot_status writer
   bool fault_seen_ = false;
   bool lost_seen_ = false;
   char failure_[640] = "";
