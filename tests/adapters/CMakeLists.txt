@@ -11,3 +11,5 @@ boptgmm_add_test(test_adapters_sqlite SOURCES test_sqlite_store.cc LIBS boptgmm:
 # The DDS robot protocol: entity layer and robot server against an in-test raw-DDS peer.
 boptgmm_add_test(test_adapters_dds SOURCES test_dds_server.cc
   LIBS boptgmm::adapter_dds boptgmm_dds_internal boptgmm::adapter_mujoco boptgmm::infrastructure)
+# Some of its cases run bopt-gmm-simbot as a child process.
+add_dependencies(test_adapters_dds bopt-gmm-simbot)

@@ -4,8 +4,17 @@
 // in-process environment, refused resets, fault status, the real-time
 // watchdog and stamps that never go back.
 
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <atomic>
 #include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <vector>
 #include <cmath>
 #include <cstring>
 #include <exception>
@@ -284,6 +293,72 @@ class Peer {
   std::int64_t wrench_stamp_ = -1, state_stamp_ = -1;
 };
 
+// bopt-gmm-simbot as a child process with its stdout in a file.
+class SimbotProcess {
+ public:
+  explicit SimbotProcess(std::vector<std::string> args)
+      : out_(std::filesystem::temp_directory_path() /
+             ("simbot_" + std::to_string(::getpid()) + "_" + args[1] + ".out")) {
+    const std::string binary = std::string(BOPTGMM_BINARY_DIR) + "/bin/bopt-gmm-simbot";
+    args.insert(args.begin(), binary);
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    const std::string out = out_.string();
+    pid_ = ::fork();
+    REQUIRE(pid_ >= 0);
+    if (pid_ == 0) {
+      const int fd = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      if (fd >= 0) ::dup2(fd, 1);
+      ::execv(binary.c_str(), argv.data());
+      ::_exit(127);
+    }
+  }
+  ~SimbotProcess() {
+    if (pid_ > 0) {
+      ::kill(pid_, SIGKILL);
+      ::waitpid(pid_, nullptr, 0);
+    }
+    std::error_code ignored;
+    std::filesystem::remove(out_, ignored);
+  }
+
+  // What it printed so far.
+  std::string Output() const {
+    std::ifstream in(out_);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+
+  void WaitForOutput(const std::string& text) const {
+    const auto deadline = Clock::now() + kTimeout;
+    while (Output().find(text) == std::string::npos && Clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    REQUIRE(Output().find(text) != std::string::npos);
+  }
+
+  void Signal(int signal) const { ::kill(pid_, signal); }
+
+  // The exit code, or -(signal) when it was killed; fails after the timeout.
+  int Wait() {
+    const auto deadline = Clock::now() + kTimeout;
+    int status = 0;
+    while (Clock::now() < deadline) {
+      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = 0;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    FAIL("bopt-gmm-simbot did not exit within the timeout");
+    return -1;
+  }
+
+ private:
+  std::filesystem::path out_;
+  pid_t pid_ = 0;
+};
+
 // Bitwise equality of two doubles (NaN payloads too), so a test fails on
 // the last bit.
 bool SameBits(double a, double b) { return std::memcmp(&a, &b, sizeof a) == 0; }
@@ -544,6 +619,102 @@ TEST_CASE("a real-time robot stops the end effector when commands stop (its watc
   const Reply again = peer.Reset(2, 22, "drawer");
   REQUIRE(again.accepted);
   CHECK(again.first_stamp_ns > b.stamp_ns);
+}
+
+TEST_CASE("a frozen robot steps and publishes nothing until cleared, then goes on from where it was",
+          "[adapters][dds]") {
+  ServerThread server(ServerConfig(47, "cell", DdsRobotMode::kLockStep), "hatch");
+  Peer peer(47, "cell");
+  REQUIRE(peer.Reset(1, 5, "hatch").accepted);
+  Sample sample = peer.Next(0);
+  peer.Inject(RobotFaultKind::kFreeze, 0, 2, "");
+  peer.WaitStatus([](const Status& s) { return s.state == 2; });  // the injection has arrived
+  for (int i = 0; i < 2; ++i) {
+    peer.Command(sample.stamp_ns, Eigen::Vector3d(0.01, 0.0, 0.0));
+    sample = peer.Next(sample.stamp_ns);
+  }
+  REQUIRE(sample.step == 2u);
+  peer.Command(sample.stamp_ns, Eigen::Vector3d(0.01, 0.0, 0.0));  // frozen: not executed
+  // Two status samples later (0.5 s apart) the robot is alive and still at step 2.
+  peer.WaitStatus([](const Status&) { return true; });
+  peer.WaitStatus([](const Status&) { return true; });
+  peer.Inject(RobotFaultKind::kClear, 0, 0, "");
+  const Sample again = peer.Next(sample.stamp_ns - 1);  // republished after the freeze
+  CHECK(again.stamp_ns == sample.stamp_ns);
+  CHECK(again.step == 2u);
+  peer.Command(again.stamp_ns, Eigen::Vector3d(0.01, 0.0, 0.0));
+  CHECK(peer.Next(again.stamp_ns).step == 3u);
+  const DdsRobotServerSummary summary = server.Stop();
+  CHECK(summary.steps == 3u);
+  CHECK(summary.commands_ignored == 1u);
+}
+
+TEST_CASE("delayed commands take effect no sooner than the delay and step as undelayed ones",
+          "[adapters][dds]") {
+  ServerThread server(ServerConfig(48, "cell", DdsRobotMode::kLockStep), "drawer");
+  Peer peer(48, "cell");
+  peer.Inject(RobotFaultKind::kDelayCommands, 300, 0, "");
+  REQUIRE(peer.Reset(1, 31, "drawer").accepted);
+  const auto reference_factory = FactoryFor("drawer");
+  const auto reference = reference_factory->Create();
+  reference->Reset(31);
+  Sample sample = peer.Next(0);
+  const Eigen::Vector3d v(-0.02, 0.01, 0.0);
+  const auto sent = Clock::now();
+  peer.Command(sample.stamp_ns, v);
+  const Sample next = peer.Next(sample.stamp_ns);
+  CHECK(Clock::now() - sent >= std::chrono::milliseconds(300));
+  CHECK(next.step == 1u);
+  CheckSameObservation(next.observation, reference->Step(v).observation);
+}
+
+TEST_CASE("bopt-gmm-simbot serves across processes bit for bit and exits at once on an exit fault",
+          "[adapters][dds]") {
+  SimbotProcess simbot({"--task", "hatch", "--namespace", "proc", "--domain", "50", "--dds-config",
+                        dds::LoopbackConfig(), "--fault", "exit:after=3"});
+  simbot.WaitForOutput("serving hatch on domain 50 namespace proc (lock-step)\n");
+  Peer peer(50, "proc");
+  const auto reference_factory = FactoryFor("hatch");
+  const auto reference = reference_factory->Create();
+  const Reply reply = peer.Reset(1, 77, "hatch");
+  REQUIRE(reply.accepted);
+  CHECK(SameBits(reply.start, reference->Reset(77).p_object_ee));
+  Sample sample = peer.Next(0);
+  for (int i = 0; i < 2; ++i) {
+    const Eigen::Vector3d v(0.02, -0.01, 0.005);
+    peer.Command(sample.stamp_ns, v);
+    sample = peer.Next(sample.stamp_ns);
+    CheckSameObservation(sample.observation, reference->Step(v).observation);
+  }
+  peer.Command(sample.stamp_ns, Eigen::Vector3d::Zero());  // the third step: then _exit(3)
+  CHECK(simbot.Wait() == 3);
+}
+
+TEST_CASE("bopt-gmm-simbot ends a running episode with status 5 and exits 0 on SIGTERM",
+          "[adapters][dds]") {
+  SimbotProcess simbot({"--task", "drawer", "--namespace", "term", "--domain", "51",
+                        "--dds-config", dds::LoopbackConfig()});
+  simbot.WaitForOutput("serving drawer on domain 51 namespace term (lock-step)\n");
+  Peer peer(51, "term");
+  REQUIRE(peer.Reset(1, 3, "drawer").accepted);
+  Sample sample = peer.Next(0);
+  peer.Command(sample.stamp_ns, Eigen::Vector3d(0.0, 0.0, 0.01));
+  sample = peer.Next(sample.stamp_ns);
+  simbot.Signal(SIGTERM);
+  const Sample last = peer.Next(sample.stamp_ns);
+  CHECK(last.status == 5);
+  CHECK(last.message == "robot server stopped");
+  CHECK(last.step == 1u);
+  CHECK(simbot.Wait() == 0);
+}
+
+TEST_CASE("bopt-gmm-simbot refuses bad flags with exit code 2", "[adapters][dds]") {
+  for (const auto& args : std::vector<std::vector<std::string>>{
+           {"--task", "drawr"}, {"--namespace", "a b", "--task", "door"},
+           {"--fault", "boom", "--task", "door"}, {"--mode", "fast", "--task", "door"}}) {
+    SimbotProcess simbot(args);
+    CHECK(simbot.Wait() == 2);
+  }
 }
 
 TEST_CASE("a robot server config names the field it refuses", "[adapters][dds]") {
