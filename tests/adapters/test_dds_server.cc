@@ -135,23 +135,15 @@ class Peer {
  public:
   Peer(int domain, const std::string& robot_namespace)
       : participant_(domain, dds::LoopbackConfig()),
-        cmd_topic_(Make(geometry_msgs_msg_dds__TwistStamped__desc, robot_namespace, "cmd_twist", dds::CommandQos())),
-        pose_topic_(Make(geometry_msgs_msg_dds__PoseStamped__desc, robot_namespace, "ee_pose", dds::StateQos())),
-        wrench_topic_(Make(geometry_msgs_msg_dds__WrenchStamped__desc, robot_namespace, "wrench", dds::StateQos())),
-        state_topic_(Make(boptgmm_msgs_msg_dds__EpisodeState__desc, robot_namespace, "episode_state", dds::StateQos())),
-        request_topic_(Make(boptgmm_msgs_msg_dds__ResetRequest__desc, robot_namespace, "reset_request", dds::ControlQos())),
-        reply_topic_(Make(boptgmm_msgs_msg_dds__ResetReply__desc, robot_namespace, "reset_reply", dds::ControlQos())),
-        status_topic_(Make(boptgmm_msgs_msg_dds__RobotStatus__desc, robot_namespace, "robot_status", dds::StatusQos())),
-        heartbeat_topic_(Make(boptgmm_msgs_msg_dds__Heartbeat__desc, robot_namespace, "heartbeat", dds::HeartbeatQos())),
-        fault_topic_(Make(boptgmm_msgs_msg_dds__FaultInjection__desc, robot_namespace, "fault_injection", dds::ControlQos())),
-        cmd_writer_(participant_, cmd_topic_, dds::CommandQos()),
-        request_writer_(participant_, request_topic_, dds::ControlQos()),
-        fault_writer_(participant_, fault_topic_, dds::ControlQos()),
-        pose_reader_(participant_, pose_topic_, dds::StateQos()),
-        wrench_reader_(participant_, wrench_topic_, dds::StateQos()),
-        state_reader_(participant_, state_topic_, dds::StateQos()),
-        reply_reader_(participant_, reply_topic_, dds::ControlQos()),
-        status_reader_(participant_, status_topic_, dds::StatusQos()) {}
+        topics_(participant_, robot_namespace),
+        cmd_writer_(participant_, topics_.cmd_twist),
+        request_writer_(participant_, topics_.reset_request),
+        fault_writer_(participant_, topics_.fault_injection),
+        pose_reader_(participant_, topics_.ee_pose),
+        wrench_reader_(participant_, topics_.wrench),
+        state_reader_(participant_, topics_.episode_state),
+        reply_reader_(participant_, topics_.reset_reply),
+        status_reader_(participant_, topics_.robot_status) {}
 
   // Writes the request until its reply arrives (the robot answers a
   // repeated request id with the same reply and does not reset twice).
@@ -238,7 +230,7 @@ class Peer {
   }
 
   void StartHeartbeat() {
-    heartbeat_writer_ = std::make_unique<dds::Writer>(participant_, heartbeat_topic_, dds::HeartbeatQos());
+    heartbeat_writer_ = std::make_unique<dds::Writer>(participant_, topics_.heartbeat);
     boptgmm_msgs_msg_dds__Heartbeat_ beat{};
     beat.controller = const_cast<char*>("test peer");
     REQUIRE(heartbeat_writer_->Write(&beat) == DDS_RETCODE_OK);
@@ -246,11 +238,6 @@ class Peer {
   void StopHeartbeat() { heartbeat_writer_.reset(); }
 
  private:
-  dds::Topic Make(const dds_topic_descriptor_t& descriptor, const std::string& robot_namespace,
-                  const char* name, const dds::Qos& qos) {
-    return dds::Topic(participant_, descriptor, dds::TopicName(robot_namespace, name), qos);
-  }
-
   void Poll() {
     dds::OwnedSample<geometry_msgs_msg_dds__PoseStamped_> pose(geometry_msgs_msg_dds__PoseStamped__desc);
     while (pose_reader_.Take(&pose.value()) == 1) {
@@ -284,8 +271,7 @@ class Peer {
   }
 
   dds::Participant participant_;
-  dds::Topic cmd_topic_, pose_topic_, wrench_topic_, state_topic_, request_topic_, reply_topic_,
-      status_topic_, heartbeat_topic_, fault_topic_;
+  dds::ProtocolTopics topics_;
   dds::Writer cmd_writer_, request_writer_, fault_writer_;
   dds::Reader pose_reader_, wrench_reader_, state_reader_, reply_reader_, status_reader_;
   std::unique_ptr<dds::Writer> heartbeat_writer_;
@@ -405,6 +391,71 @@ TEST_CASE("robot namespaces follow the ROS 2 rules and map to rt/ topic names",
   CHECK_FALSE(dds::IsValidNamespace("a//b", &error));
   CHECK_FALSE(dds::IsValidNamespace("a/", &error));
   CHECK_THROWS_AS(dds::TopicName("a b", "ee_pose"), InvalidArgument);
+}
+
+struct QosFacts {
+  dds_reliability_kind_t reliability;
+  std::int32_t depth;
+  dds_durability_kind_t durability;
+  bool liveliness;  // automatic with a 1 s lease
+};
+
+void CheckQos(const dds::Qos& qos, const QosFacts& expected) {
+  dds_reliability_kind_t reliability{};
+  dds_duration_t blocking = 0;
+  REQUIRE(dds_qget_reliability(qos.get(), &reliability, &blocking));
+  CHECK(reliability == expected.reliability);
+  dds_history_kind_t history{};
+  std::int32_t depth = 0;
+  REQUIRE(dds_qget_history(qos.get(), &history, &depth));
+  CHECK(history == DDS_HISTORY_KEEP_LAST);
+  CHECK(depth == expected.depth);
+  dds_durability_kind_t durability{};
+  REQUIRE(dds_qget_durability(qos.get(), &durability));
+  CHECK(durability == expected.durability);
+  dds_liveliness_kind_t liveliness{};
+  dds_duration_t lease = 0;
+  const bool has_liveliness = dds_qget_liveliness(qos.get(), &liveliness, &lease);
+  CHECK(has_liveliness == expected.liveliness);
+  if (expected.liveliness) {
+    CHECK(liveliness == DDS_LIVELINESS_AUTOMATIC);
+    CHECK(lease == DDS_SECS(1));
+  }
+  std::uint32_t n = 0;
+  dds_data_representation_id_t* ids = nullptr;
+  REQUIRE(dds_qget_data_representation(qos.get(), &n, &ids));
+  REQUIRE(n == 1u);
+  CHECK(ids[0] == DDS_DATA_REPRESENTATION_XCDR1);
+  dds_free(ids);
+}
+
+TEST_CASE("the protocol's topics have their names, types and QoS profiles", "[adapters][dds]") {
+  CheckQos(dds::StateQos(), {DDS_RELIABILITY_BEST_EFFORT, 1, DDS_DURABILITY_VOLATILE, false});
+  CheckQos(dds::CommandQos(), {DDS_RELIABILITY_RELIABLE, 1, DDS_DURABILITY_VOLATILE, false});
+  CheckQos(dds::ControlQos(), {DDS_RELIABILITY_RELIABLE, 8, DDS_DURABILITY_VOLATILE, false});
+  CheckQos(dds::StatusQos(), {DDS_RELIABILITY_RELIABLE, 1, DDS_DURABILITY_TRANSIENT_LOCAL, true});
+  CheckQos(dds::HeartbeatQos(), {DDS_RELIABILITY_BEST_EFFORT, 1, DDS_DURABILITY_VOLATILE, true});
+
+  dds::Participant participant(49, dds::LoopbackConfig());
+  const dds::ProtocolTopics topics(participant, "/lab/cell1");
+  const auto check = [](const dds::Topic& topic, const char* name, const char* type,
+                        dds::Qos (*profile)()) {
+    CHECK(topic.name() == std::string("rt/lab/cell1/") + name);
+    CHECK(std::string(topic.descriptor().m_typename) == type);
+    CHECK(topic.profile() == profile);
+  };
+  check(topics.cmd_twist, "cmd_twist", "geometry_msgs::msg::dds_::TwistStamped_", dds::CommandQos);
+  check(topics.ee_pose, "ee_pose", "geometry_msgs::msg::dds_::PoseStamped_", dds::StateQos);
+  check(topics.wrench, "wrench", "geometry_msgs::msg::dds_::WrenchStamped_", dds::StateQos);
+  check(topics.episode_state, "episode_state", "boptgmm_msgs::msg::dds_::EpisodeState_", dds::StateQos);
+  check(topics.reset_request, "reset_request", "boptgmm_msgs::msg::dds_::ResetRequest_", dds::ControlQos);
+  check(topics.reset_reply, "reset_reply", "boptgmm_msgs::msg::dds_::ResetReply_", dds::ControlQos);
+  check(topics.robot_status, "robot_status", "boptgmm_msgs::msg::dds_::RobotStatus_", dds::StatusQos);
+  check(topics.heartbeat, "heartbeat", "boptgmm_msgs::msg::dds_::Heartbeat_", dds::HeartbeatQos);
+  check(topics.fault_injection, "fault_injection", "boptgmm_msgs::msg::dds_::FaultInjection_",
+        dds::ControlQos);
+  const dds::Topic bare(participant, boptgmm_msgs_msg_dds__Heartbeat__desc, "rt/bare", dds::HeartbeatQos());
+  CHECK_THROWS_WITH(dds::Writer(participant, bare), Catch::Contains("without a QoS profile"));
 }
 
 TEST_CASE("stamps convert to nanoseconds and back", "[adapters][dds]") {

@@ -50,6 +50,15 @@ bool IsTokenStart(char c) {
 
 bool IsTokenChar(char c) { return IsTokenStart(c) || (c >= '0' && c <= '9'); }
 
+// The QoS of the profile `topic` was made with.
+Qos ProfileOf(const Topic& topic) {
+  if (topic.profile() == nullptr) {
+    throw InvalidArgument("topic '" + topic.name() +
+                          "' was made without a QoS profile: pass the reader's or writer's QoS");
+  }
+  return topic.profile()();
+}
+
 }  // namespace
 
 dds_return_t Check(dds_return_t code, std::string_view what, std::string_view where) {
@@ -203,6 +212,38 @@ Topic::Topic(const Participant& participant, const dds_topic_descriptor_t& descr
         DomainText(domain_id_));
   topic_ = Entity(topic);
 }
+
+Topic::Topic(const Participant& participant, const dds_topic_descriptor_t& descriptor,
+             std::string name, Qos (*qos_profile)())
+    : Topic(participant, descriptor, std::move(name), qos_profile()) {
+  profile_ = qos_profile;
+}
+
+ProtocolTopics::ProtocolTopics(const Participant& participant, std::string_view robot_namespace)
+    : cmd_twist(participant, geometry_msgs_msg_dds__TwistStamped__desc,
+                TopicName(robot_namespace, "cmd_twist"), CommandQos),
+      ee_pose(participant, geometry_msgs_msg_dds__PoseStamped__desc,
+              TopicName(robot_namespace, "ee_pose"), StateQos),
+      wrench(participant, geometry_msgs_msg_dds__WrenchStamped__desc,
+             TopicName(robot_namespace, "wrench"), StateQos),
+      episode_state(participant, boptgmm_msgs_msg_dds__EpisodeState__desc,
+                    TopicName(robot_namespace, "episode_state"), StateQos),
+      reset_request(participant, boptgmm_msgs_msg_dds__ResetRequest__desc,
+                    TopicName(robot_namespace, "reset_request"), ControlQos),
+      reset_reply(participant, boptgmm_msgs_msg_dds__ResetReply__desc,
+                  TopicName(robot_namespace, "reset_reply"), ControlQos),
+      robot_status(participant, boptgmm_msgs_msg_dds__RobotStatus__desc,
+                   TopicName(robot_namespace, "robot_status"), StatusQos),
+      heartbeat(participant, boptgmm_msgs_msg_dds__Heartbeat__desc,
+                TopicName(robot_namespace, "heartbeat"), HeartbeatQos),
+      fault_injection(participant, boptgmm_msgs_msg_dds__FaultInjection__desc,
+                      TopicName(robot_namespace, "fault_injection"), ControlQos) {}
+
+Writer::Writer(const Participant& participant, const Topic& topic)
+    : Writer(participant, topic, ProfileOf(topic)) {}
+
+Reader::Reader(const Participant& participant, const Topic& topic)
+    : Reader(participant, topic, ProfileOf(topic)) {}
 
 Writer::Writer(const Participant& participant, const Topic& topic, const Qos& qos)
     : topic_name_(topic.name()) {

@@ -134,17 +134,43 @@ class Topic {
   ///         example: the name exists in this participant with another type).
   Topic(const Participant& participant, const dds_topic_descriptor_t& descriptor,
         std::string name, const Qos& qos);
+  /// The same with a QoS profile (StateQos, ...), which the Reader and
+  /// Writer constructors without a QoS then use.
+  Topic(const Participant& participant, const dds_topic_descriptor_t& descriptor,
+        std::string name, Qos (*qos_profile)());
 
   dds_entity_t get() const { return topic_.get(); }
   const std::string& name() const { return name_; }
   const dds_topic_descriptor_t& descriptor() const { return *descriptor_; }
   int domain_id() const { return domain_id_; }
+  /// The profile it was made with, or null.
+  Qos (*profile() const)() { return profile_; }
 
  private:
   Entity topic_;
   std::string name_;
   const dds_topic_descriptor_t* descriptor_;
   int domain_id_;
+  Qos (*profile_)() = nullptr;
+};
+
+/// The nine topics of the robot protocol in one namespace, each with its
+/// type and QoS profile (docs/robots.md). Not copyable or movable.
+struct ProtocolTopics {
+  /// @throws InvalidArgument for an invalid namespace; DdsError as Topic.
+  ProtocolTopics(const Participant& participant, std::string_view robot_namespace);
+  ProtocolTopics(const ProtocolTopics&) = delete;
+  ProtocolTopics& operator=(const ProtocolTopics&) = delete;
+
+  Topic cmd_twist;        ///< TwistStamped_, CommandQos
+  Topic ee_pose;          ///< PoseStamped_, StateQos
+  Topic wrench;           ///< WrenchStamped_, StateQos
+  Topic episode_state;    ///< EpisodeState_, StateQos
+  Topic reset_request;    ///< ResetRequest_, ControlQos
+  Topic reset_reply;      ///< ResetReply_, ControlQos
+  Topic robot_status;     ///< RobotStatus_, StatusQos
+  Topic heartbeat;        ///< Heartbeat_, HeartbeatQos
+  Topic fault_injection;  ///< FaultInjection_, ControlQos
 };
 
 /// A data writer. Move-only.
@@ -152,6 +178,8 @@ class Writer {
  public:
   /// @throws DdsError naming the topic when Cyclone refuses.
   Writer(const Participant& participant, const Topic& topic, const Qos& qos);
+  /// With the topic's profile. @throws InvalidArgument when it has none.
+  Writer(const Participant& participant, const Topic& topic);
 
   /// Publishes one sample of the topic's type. Never throws: returns
   /// Cyclone's code (DDS_RETCODE_OK or an error).
@@ -170,6 +198,8 @@ class Reader {
  public:
   /// @throws DdsError naming the topic when Cyclone refuses.
   Reader(const Participant& participant, const Topic& topic, const Qos& qos);
+  /// With the topic's profile. @throws InvalidArgument when it has none.
+  Reader(const Participant& participant, const Topic& topic);
 
   /// Takes the oldest available sample into `*sample` (a generated struct
   /// whose strings Cyclone reallocates; free them with OwnedSample or

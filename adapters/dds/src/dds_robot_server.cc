@@ -87,29 +87,16 @@ class RobotServer {
         info_(environment.info()),
         period_ns_(std::llround(info_.control_period.count() * 1e9)),
         participant_(config.domain_id, config.dds_config),
-        cmd_topic_(Make(geometry_msgs_msg_dds__TwistStamped__desc, "cmd_twist", dds::CommandQos())),
-        pose_topic_(Make(geometry_msgs_msg_dds__PoseStamped__desc, "ee_pose", dds::StateQos())),
-        wrench_topic_(Make(geometry_msgs_msg_dds__WrenchStamped__desc, "wrench", dds::StateQos())),
-        state_topic_(
-            Make(boptgmm_msgs_msg_dds__EpisodeState__desc, "episode_state", dds::StateQos())),
-        request_topic_(
-            Make(boptgmm_msgs_msg_dds__ResetRequest__desc, "reset_request", dds::ControlQos())),
-        reply_topic_(Make(boptgmm_msgs_msg_dds__ResetReply__desc, "reset_reply", dds::ControlQos())),
-        status_topic_(
-            Make(boptgmm_msgs_msg_dds__RobotStatus__desc, "robot_status", dds::StatusQos())),
-        heartbeat_topic_(
-            Make(boptgmm_msgs_msg_dds__Heartbeat__desc, "heartbeat", dds::HeartbeatQos())),
-        fault_topic_(Make(boptgmm_msgs_msg_dds__FaultInjection__desc, "fault_injection",
-                          dds::ControlQos())),
-        cmd_reader_(participant_, cmd_topic_, dds::CommandQos()),
-        request_reader_(participant_, request_topic_, dds::ControlQos()),
-        heartbeat_reader_(participant_, heartbeat_topic_, dds::HeartbeatQos()),
-        fault_reader_(participant_, fault_topic_, dds::ControlQos()),
-        pose_writer_(participant_, pose_topic_, dds::StateQos()),
-        wrench_writer_(participant_, wrench_topic_, dds::StateQos()),
-        state_writer_(participant_, state_topic_, dds::StateQos()),
-        reply_writer_(participant_, reply_topic_, dds::ControlQos()),
-        status_writer_(participant_, status_topic_, dds::StatusQos()),
+        topics_(participant_, config.robot_namespace),
+        cmd_reader_(participant_, topics_.cmd_twist),
+        request_reader_(participant_, topics_.reset_request),
+        heartbeat_reader_(participant_, topics_.heartbeat),
+        fault_reader_(participant_, topics_.fault_injection),
+        pose_writer_(participant_, topics_.ee_pose),
+        wrench_writer_(participant_, topics_.wrench),
+        state_writer_(participant_, topics_.episode_state),
+        reply_writer_(participant_, topics_.reset_reply),
+        status_writer_(participant_, topics_.robot_status),
         waitset_(participant_),
         command_(geometry_msgs_msg_dds__TwistStamped__desc),
         request_(boptgmm_msgs_msg_dds__ResetRequest__desc),
@@ -164,10 +151,6 @@ class RobotServer {
   }
 
  private:
-  dds::Topic Make(const dds_topic_descriptor_t& descriptor, const char* name, const dds::Qos& qos) {
-    return dds::Topic(participant_, descriptor, dds::TopicName(config_.robot_namespace, name), qos);
-  }
-
   // The robot clock: wall time at start, then (real time) scaled steady
   // time; in lock-step it moves only with steps and resets.
   void AdvanceClock(std::int64_t steady_now) {
@@ -540,8 +523,7 @@ class RobotServer {
   // The participant first, so that it outlives (and is deleted after) the
   // entities below.
   dds::Participant participant_;
-  dds::Topic cmd_topic_, pose_topic_, wrench_topic_, state_topic_, request_topic_, reply_topic_,
-      status_topic_, heartbeat_topic_, fault_topic_;
+  dds::ProtocolTopics topics_;
   dds::Reader cmd_reader_, request_reader_, heartbeat_reader_, fault_reader_;
   dds::Writer pose_writer_, wrench_writer_, state_writer_, reply_writer_, status_writer_;
   dds::WaitSet waitset_;
