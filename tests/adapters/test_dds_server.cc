@@ -670,6 +670,11 @@ TEST_CASE("a real-time robot stops the end effector when commands stop (its watc
   const Reply again = peer.Reset(2, 22, "drawer");
   REQUIRE(again.accepted);
   CHECK(again.first_stamp_ns > b.stamp_ns);
+  // It waits between ticks instead of spinning: a few wakeups per step
+  // (a tick, a command, a status or republish timeout), not thousands.
+  const DdsRobotServerSummary summary = server.Stop();
+  CHECK(summary.steps >= b.step);
+  CHECK(summary.wakeups < 10 * summary.steps + 100);
 }
 
 TEST_CASE("a frozen robot steps and publishes nothing until cleared, then goes on from where it was",

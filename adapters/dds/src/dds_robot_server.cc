@@ -139,6 +139,7 @@ class RobotServer {
       }
       if (status_changed_ || now - last_status_ns_ >= kStatusPeriodNs) PublishStatus();
       waitset_.Wait(WaitTime(SteadyNs()));
+      ++summary_.wakeups;
     }
     if (episode_running_) {
       EndAborted("robot server stopped");
@@ -173,7 +174,10 @@ class RobotServer {
     if (config_.mode == DdsRobotMode::kRealTime && episode_running_) {
       until = std::min(until, next_tick_ns_);
     }
-    if (held_count_ > 0) until = std::min(until, held_[held_first_].due_ns);
+    // Real time takes held commands at its ticks; lock-step when they are due.
+    if (config_.mode == DdsRobotMode::kLockStep && held_count_ > 0) {
+      until = std::min(until, held_[held_first_].due_ns);
+    }
     if (drop_until_ns_ > 0) until = std::min(until, drop_until_ns_);
     if (freeze_until_ns_ > 0) until = std::min(until, freeze_until_ns_);
     return std::max<std::int64_t>(0, until - now);

@@ -91,6 +91,9 @@ struct DdsRobotServerSummary {
   std::uint64_t steps = 0;
   /// Lock-step commands whose stamp was not the newest state's (ignored).
   std::uint64_t commands_ignored = 0;
+  /// Times the server's loop woke up (data, a tick, a timeout): a few per
+  /// step, never a spin.
+  std::uint64_t wakeups = 0;
 };
 
 /// Serves `environment` (active or not; Reset activates it) over the
