@@ -579,6 +579,7 @@ TEST_CASE("a lock-step robot server steps bit for bit as the in-process environm
   CHECK(summary.resets_accepted == 4u);
   CHECK(summary.steps == total_steps + 1);
   CHECK(summary.commands_ignored == 1u);
+  CHECK(summary.wakeups < 10 * summary.steps + 100);
 }
 
 TEST_CASE("a reset for another task is refused with the reason", "[adapters][dds]") {
