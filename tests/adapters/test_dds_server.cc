@@ -143,7 +143,20 @@ class Peer {
         wrench_reader_(participant_, topics_.wrench),
         state_reader_(participant_, topics_.episode_state),
         reply_reader_(participant_, topics_.reset_reply),
-        status_reader_(participant_, topics_.robot_status) {}
+        status_reader_(participant_, topics_.robot_status) {
+    // A volatile sample written before the robot's reader matched is lost:
+    // wait for the robot to be there.
+    for (const dds::Writer* writer : {&cmd_writer_, &request_writer_, &fault_writer_}) {
+      const auto deadline = Clock::now() + kTimeout;
+      dds_publication_matched_status_t matched{};
+      while (Clock::now() < deadline) {
+        REQUIRE(dds_get_publication_matched_status(writer->get(), &matched) == DDS_RETCODE_OK);
+        if (matched.current_count > 0) break;
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      }
+      REQUIRE(matched.current_count > 0);
+    }
+  }
 
   // Writes the request until its reply arrives (the robot answers a
   // repeated request id with the same reply and does not reset twice).
@@ -680,12 +693,12 @@ TEST_CASE("a real-time robot stops the end effector when commands stop (its watc
 
 TEST_CASE("a frozen robot steps and publishes nothing until cleared, then goes on from where it was",
           "[adapters][dds]") {
-  ServerThread server(ServerConfig(47, "cell", DdsRobotMode::kLockStep), "hatch");
+  DdsRobotServerConfig config = ServerConfig(47, "cell", DdsRobotMode::kLockStep);
+  config.faults.push_back({RobotFaultKind::kFreeze, 0, 2, ""});  // after step 2, until cleared
+  ServerThread server(config, "hatch");
   Peer peer(47, "cell");
   REQUIRE(peer.Reset(1, 5, "hatch").accepted);
   Sample sample = peer.Next(0);
-  peer.Inject(RobotFaultKind::kFreeze, 0, 2, "");
-  peer.WaitStatus([](const Status& s) { return s.state == 2; });  // the injection has arrived
   for (int i = 0; i < 2; ++i) {
     peer.Command(sample.stamp_ns, Eigen::Vector3d(0.01, 0.0, 0.0));
     sample = peer.Next(sample.stamp_ns);
@@ -708,9 +721,10 @@ TEST_CASE("a frozen robot steps and publishes nothing until cleared, then goes o
 
 TEST_CASE("delayed commands take effect no sooner than the delay and step as undelayed ones",
           "[adapters][dds]") {
-  ServerThread server(ServerConfig(48, "cell", DdsRobotMode::kLockStep), "drawer");
+  DdsRobotServerConfig config = ServerConfig(48, "cell", DdsRobotMode::kLockStep);
+  config.faults.push_back({RobotFaultKind::kDelayCommands, 300, 0, ""});
+  ServerThread server(config, "drawer");
   Peer peer(48, "cell");
-  peer.Inject(RobotFaultKind::kDelayCommands, 300, 0, "");
   REQUIRE(peer.Reset(1, 31, "drawer").accepted);
   const auto reference_factory = FactoryFor("drawer");
   const auto reference = reference_factory->Create();
@@ -723,6 +737,32 @@ TEST_CASE("delayed commands take effect no sooner than the delay and step as und
   CHECK(Clock::now() - sent >= std::chrono::milliseconds(300));
   CHECK(next.step == 1u);
   CheckSameObservation(next.observation, reference->Step(v).observation);
+}
+
+TEST_CASE("dropped state is published again once the drop ends, unchanged", "[adapters][dds]") {
+  // Injected from the start (as --fault does), so it is there before the
+  // first step: it acts after step 1.
+  DdsRobotServerConfig config = ServerConfig(39, "cell", DdsRobotMode::kLockStep);
+  config.faults.push_back({RobotFaultKind::kDropState, 400, 1, ""});
+  ServerThread server(config, "door");
+  Peer peer(39, "cell");
+  REQUIRE(peer.Reset(1, 41, "door").accepted);
+  const auto reference_factory = FactoryFor("door");
+  const auto reference = reference_factory->Create();
+  reference->Reset(41);
+  Sample sample = peer.Next(0);
+  const Eigen::Vector3d v(0.01, 0.0, -0.01);
+  const auto sent = Clock::now();  // the drop starts after this command's step
+  peer.Command(sample.stamp_ns, v);
+  sample = peer.Next(sample.stamp_ns);  // step 1, published before the drop starts
+  REQUIRE(sample.step == 1u);
+  CheckSameObservation(sample.observation, reference->Step(v).observation);
+  peer.Command(sample.stamp_ns, v);  // stepped, but its sample is dropped for 400 ms
+  const Sample late = peer.Next(sample.stamp_ns);
+  CHECK(Clock::now() - sent >= std::chrono::milliseconds(400));
+  CHECK(late.step == 2u);
+  CHECK(late.stamp_ns == sample.stamp_ns + 33'333'333);
+  CheckSameObservation(late.observation, reference->Step(v).observation);
 }
 
 TEST_CASE("bopt-gmm-simbot serves across processes bit for bit and exits at once on an exit fault",
