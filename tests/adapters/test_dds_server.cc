@@ -566,6 +566,9 @@ TEST_CASE("a lock-step robot server steps bit for bit as the in-process environm
       const Eigen::Vector3d v = demonstrator->Command(sample.observation);
       expected = reference->Step(v);
       peer.Command(sample.stamp_ns, v);
+      // In the second episode every command is sent twice, as a client that
+      // repeats an unanswered command would: the robot steps once.
+      if (seed == 12) peer.Command(sample.stamp_ns, v);
       const Sample next = peer.Next(sample.stamp_ns);
       REQUIRE(next.step == sample.step + 1);
       CHECK(next.stamp_ns == reply.first_stamp_ns + next.step * period_ns);
@@ -591,7 +594,7 @@ TEST_CASE("a lock-step robot server steps bit for bit as the in-process environm
   const DdsRobotServerSummary summary = server.Stop();
   CHECK(summary.resets_accepted == 4u);
   CHECK(summary.steps == total_steps + 1);
-  CHECK(summary.commands_ignored == 1u);
+  CHECK(summary.commands_ignored >= 1u);  // repeats taken after their step, and the stale one
   CHECK(summary.wakeups < 10 * summary.steps + 100);
 }
 
