@@ -522,6 +522,14 @@ TEST_CASE("a participant on a loopback domain writes and takes a sample, and its
   CHECK_THROWS_WITH(dds::Participant(40, "<CycloneDDS/>"),
                     Catch::Contains("already uses it"));
   CHECK_THROWS_AS(dds::Participant(233, ""), InvalidArgument);
+  // A configuration file given as a URI, as --dds-config takes it.
+  const std::filesystem::path file =
+      std::filesystem::temp_directory_path() / ("loopback_" + std::to_string(::getpid()) + ".xml");
+  std::ofstream(file) << dds::LoopbackConfig();
+  CHECK_NOTHROW(dds::Participant(52, "file://" + file.string()));
+  std::filesystem::remove(file);
+  CHECK_THROWS_WITH(dds::Participant(53, "file:///nonexistent/cyclone.xml"),
+                    Catch::Contains("cannot create the DDS domain"));
   CHECK_THROWS_WITH(dds::Participant(41, "<CycloneDDS><Domain><Nonsense/></Domain></CycloneDDS>"),
                     Catch::Contains("cannot create the DDS domain"));
 }

@@ -50,7 +50,9 @@ std::string TopicName(std::string_view robot_namespace, std::string_view name);
 std::string LoopbackConfig();
 
 /// Owns one DDS entity handle (deleted with its children on destruction).
-/// Move-only.
+/// Move-only. Declare an owner's Participant before its topics, readers and
+/// writers, so that they are deleted first: deleting a parent deletes its
+/// children, and a stale child handle must not be deleted later.
 class Entity {
  public:
   Entity() = default;
