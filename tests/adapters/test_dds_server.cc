@@ -148,13 +148,10 @@ class Peer {
     // wait for the robot to be there.
     for (const dds::Writer* writer : {&cmd_writer_, &request_writer_, &fault_writer_}) {
       const auto deadline = Clock::now() + kTimeout;
-      dds_publication_matched_status_t matched{};
-      while (Clock::now() < deadline) {
-        REQUIRE(dds_get_publication_matched_status(writer->get(), &matched) == DDS_RETCODE_OK);
-        if (matched.current_count > 0) break;
+      while (dds::MatchedReaders(*writer) == 0 && Clock::now() < deadline) {
         std::this_thread::sleep_for(std::chrono::milliseconds(2));
       }
-      REQUIRE(matched.current_count > 0);
+      REQUIRE(dds::MatchedReaders(*writer) == 1);
     }
   }
 

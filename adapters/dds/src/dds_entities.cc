@@ -303,6 +303,13 @@ int AliveWriters(const Reader& reader) noexcept {
   return static_cast<int>(status.alive_count);
 }
 
+int MatchedReaders(const Writer& writer) noexcept {
+  dds_publication_matched_status_t status{};
+  const dds_return_t code = dds_get_publication_matched_status(writer.get(), &status);
+  if (code < 0) return static_cast<int>(code);
+  return static_cast<int>(status.current_count);
+}
+
 std::int64_t ToNanoseconds(const builtin_interfaces_msg_dds__Time_& stamp) noexcept {
   return static_cast<std::int64_t>(stamp.sec) * 1'000'000'000 +
          static_cast<std::int64_t>(stamp.nanosec);

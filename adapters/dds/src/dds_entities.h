@@ -248,6 +248,11 @@ class WaitSet {
 /// reader watches, or a negative Cyclone code. Never throws.
 int AliveWriters(const Reader& reader) noexcept;
 
+/// The number of readers `writer` is matched with now (a volatile sample
+/// written before a reader matched never reaches it), or a negative Cyclone
+/// code. Never throws.
+int MatchedReaders(const Writer& writer) noexcept;
+
 /// A generated struct whose contents (strings) Cyclone owns, freed on
 /// destruction; for samples that Reader::Take fills. Not copyable or movable.
 template <typename T>
