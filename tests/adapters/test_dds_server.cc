@@ -603,6 +603,46 @@ TEST_CASE("a lock-step robot server steps bit for bit as the in-process environm
   CHECK(summary.wakeups < 10 * summary.steps + 100);
 }
 
+TEST_CASE("door and hatch episodes step bit for bit too, and a non-finite command ends one with "
+          "status 4 and the environment's message",
+          "[adapters][dds]") {
+  for (const std::string task : {"door", "hatch"}) {
+    ServerThread server(ServerConfig(54, task, DdsRobotMode::kLockStep), task);
+    Peer peer(54, task);
+    const auto reference_factory = FactoryFor(task);
+    const auto reference = reference_factory->Create();
+    const std::unique_ptr<EpisodeController> demonstrator =
+        MakeScriptedDemonstrator(DefaultTaskParameters(task));
+    REQUIRE(peer.Reset(1, 61, task).accepted);
+    Observation expected = reference->Reset(61);
+    Sample sample = peer.Next(0);
+    CheckSameObservation(sample.observation, expected);
+    demonstrator->Begin(61, sample.observation);
+    double largest_auxiliary = 0.0;
+    // The hatch episode gets a NaN command at step 40.
+    while (sample.status == 0) {
+      Eigen::Vector3d v = demonstrator->Command(sample.observation);
+      if (task == "hatch" && sample.step == 40) v.x() = std::nan("");
+      const StepResult result = reference->Step(v);
+      peer.Command(sample.stamp_ns, v);
+      sample = peer.Next(sample.stamp_ns);
+      CheckSameObservation(sample.observation, result.observation);
+      REQUIRE(sample.status == Code(result.status));
+      largest_auxiliary = std::max(largest_auxiliary, std::abs(sample.observation.auxiliary_joint));
+    }
+    if (task == "door") {
+      CHECK(sample.status == 1);
+      CHECK(largest_auxiliary > 0.1);  // the handle turned: the auxiliary joint travels
+      CHECK(sample.message.empty());
+    } else {
+      CHECK(sample.status == 4);
+      CHECK(sample.step == 41u);
+      CHECK(sample.message == reference->FailureMessage());
+      CHECK_FALSE(sample.message.empty());
+    }
+  }
+}
+
 TEST_CASE("a reset for another task is refused with the reason", "[adapters][dds]") {
   ServerThread server(ServerConfig(43, "cell", DdsRobotMode::kLockStep), "hatch");
   Peer peer(43, "cell");
