@@ -15,3 +15,5 @@ boptgmm_add_test(test_adapters_dds SOURCES test_dds_server.cc
 # in-test scripted robot (dds_test_robot.h).
 boptgmm_add_test(test_adapters_dds_client SOURCES test_dds_environment.cc
   LIBS boptgmm::adapter_dds boptgmm_dds_internal boptgmm_allocation_counter)
+# Some of its cases run bopt-gmm-simbot as a child process.
+add_dependencies(test_adapters_dds bopt-gmm-simbot)

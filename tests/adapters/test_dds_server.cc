@@ -4,8 +4,17 @@
 // in-process environment, refused resets, fault status, the real-time
 // watchdog and stamps that never go back.
 
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
 #include <atomic>
 #include <chrono>
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <vector>
 #include <cmath>
 #include <cstring>
 #include <exception>
@@ -126,23 +135,25 @@ class Peer {
  public:
   Peer(int domain, const std::string& robot_namespace)
       : participant_(domain, dds::LoopbackConfig()),
-        cmd_topic_(Make(geometry_msgs_msg_dds__TwistStamped__desc, robot_namespace, "cmd_twist", dds::CommandQos())),
-        pose_topic_(Make(geometry_msgs_msg_dds__PoseStamped__desc, robot_namespace, "ee_pose", dds::StateQos())),
-        wrench_topic_(Make(geometry_msgs_msg_dds__WrenchStamped__desc, robot_namespace, "wrench", dds::StateQos())),
-        state_topic_(Make(boptgmm_msgs_msg_dds__EpisodeState__desc, robot_namespace, "episode_state", dds::StateQos())),
-        request_topic_(Make(boptgmm_msgs_msg_dds__ResetRequest__desc, robot_namespace, "reset_request", dds::ControlQos())),
-        reply_topic_(Make(boptgmm_msgs_msg_dds__ResetReply__desc, robot_namespace, "reset_reply", dds::ControlQos())),
-        status_topic_(Make(boptgmm_msgs_msg_dds__RobotStatus__desc, robot_namespace, "robot_status", dds::StatusQos())),
-        heartbeat_topic_(Make(boptgmm_msgs_msg_dds__Heartbeat__desc, robot_namespace, "heartbeat", dds::HeartbeatQos())),
-        fault_topic_(Make(boptgmm_msgs_msg_dds__FaultInjection__desc, robot_namespace, "fault_injection", dds::ControlQos())),
-        cmd_writer_(participant_, cmd_topic_, dds::CommandQos()),
-        request_writer_(participant_, request_topic_, dds::ControlQos()),
-        fault_writer_(participant_, fault_topic_, dds::ControlQos()),
-        pose_reader_(participant_, pose_topic_, dds::StateQos()),
-        wrench_reader_(participant_, wrench_topic_, dds::StateQos()),
-        state_reader_(participant_, state_topic_, dds::StateQos()),
-        reply_reader_(participant_, reply_topic_, dds::ControlQos()),
-        status_reader_(participant_, status_topic_, dds::StatusQos()) {}
+        topics_(participant_, robot_namespace),
+        cmd_writer_(participant_, topics_.cmd_twist),
+        request_writer_(participant_, topics_.reset_request),
+        fault_writer_(participant_, topics_.fault_injection),
+        pose_reader_(participant_, topics_.ee_pose),
+        wrench_reader_(participant_, topics_.wrench),
+        state_reader_(participant_, topics_.episode_state),
+        reply_reader_(participant_, topics_.reset_reply),
+        status_reader_(participant_, topics_.robot_status) {
+    // A volatile sample written before the robot's reader matched is lost:
+    // wait for the robot to be there.
+    for (const dds::Writer* writer : {&cmd_writer_, &request_writer_, &fault_writer_}) {
+      const auto deadline = Clock::now() + kTimeout;
+      while (dds::MatchedReaders(*writer) == 0 && Clock::now() < deadline) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(2));
+      }
+      REQUIRE(dds::MatchedReaders(*writer) == 1);
+    }
+  }
 
   // Writes the request until its reply arrives (the robot answers a
   // repeated request id with the same reply and does not reset twice).
@@ -229,7 +240,7 @@ class Peer {
   }
 
   void StartHeartbeat() {
-    heartbeat_writer_ = std::make_unique<dds::Writer>(participant_, heartbeat_topic_, dds::HeartbeatQos());
+    heartbeat_writer_ = std::make_unique<dds::Writer>(participant_, topics_.heartbeat);
     boptgmm_msgs_msg_dds__Heartbeat_ beat{};
     beat.controller = const_cast<char*>("test peer");
     REQUIRE(heartbeat_writer_->Write(&beat) == DDS_RETCODE_OK);
@@ -237,11 +248,6 @@ class Peer {
   void StopHeartbeat() { heartbeat_writer_.reset(); }
 
  private:
-  dds::Topic Make(const dds_topic_descriptor_t& descriptor, const std::string& robot_namespace,
-                  const char* name, const dds::Qos& qos) {
-    return dds::Topic(participant_, descriptor, dds::TopicName(robot_namespace, name), qos);
-  }
-
   void Poll() {
     dds::OwnedSample<geometry_msgs_msg_dds__PoseStamped_> pose(geometry_msgs_msg_dds__PoseStamped__desc);
     while (pose_reader_.Take(&pose.value()) == 1) {
@@ -275,13 +281,78 @@ class Peer {
   }
 
   dds::Participant participant_;
-  dds::Topic cmd_topic_, pose_topic_, wrench_topic_, state_topic_, request_topic_, reply_topic_,
-      status_topic_, heartbeat_topic_, fault_topic_;
+  dds::ProtocolTopics topics_;
   dds::Writer cmd_writer_, request_writer_, fault_writer_;
   dds::Reader pose_reader_, wrench_reader_, state_reader_, reply_reader_, status_reader_;
   std::unique_ptr<dds::Writer> heartbeat_writer_;
   Sample pose_;  // the newest of each topic, merged
   std::int64_t wrench_stamp_ = -1, state_stamp_ = -1;
+};
+
+// bopt-gmm-simbot as a child process with its stdout in a file.
+class SimbotProcess {
+ public:
+  explicit SimbotProcess(std::vector<std::string> args)
+      : out_(std::filesystem::temp_directory_path() /
+             ("simbot_" + std::to_string(::getpid()) + "_" + args[1] + ".out")) {
+    const std::string binary = std::string(BOPTGMM_BINARY_DIR) + "/bin/bopt-gmm-simbot";
+    args.insert(args.begin(), binary);
+    std::vector<char*> argv;
+    for (std::string& a : args) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    const std::string out = out_.string();
+    pid_ = ::fork();
+    REQUIRE(pid_ >= 0);
+    if (pid_ == 0) {
+      const int fd = ::open(out.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0644);
+      if (fd >= 0) ::dup2(fd, 1);
+      ::execv(binary.c_str(), argv.data());
+      ::_exit(127);
+    }
+  }
+  ~SimbotProcess() {
+    if (pid_ > 0) {
+      ::kill(pid_, SIGKILL);
+      ::waitpid(pid_, nullptr, 0);
+    }
+    std::error_code ignored;
+    std::filesystem::remove(out_, ignored);
+  }
+
+  // What it printed so far.
+  std::string Output() const {
+    std::ifstream in(out_);
+    return std::string(std::istreambuf_iterator<char>(in), std::istreambuf_iterator<char>());
+  }
+
+  void WaitForOutput(const std::string& text) const {
+    const auto deadline = Clock::now() + kTimeout;
+    while (Output().find(text) == std::string::npos && Clock::now() < deadline) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    REQUIRE(Output().find(text) != std::string::npos);
+  }
+
+  void Signal(int signal) const { ::kill(pid_, signal); }
+
+  // The exit code, or -(signal) when it was killed; fails after the timeout.
+  int Wait() {
+    const auto deadline = Clock::now() + kTimeout;
+    int status = 0;
+    while (Clock::now() < deadline) {
+      if (::waitpid(pid_, &status, WNOHANG) == pid_) {
+        pid_ = 0;
+        return WIFEXITED(status) ? WEXITSTATUS(status) : -WTERMSIG(status);
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    FAIL("bopt-gmm-simbot did not exit within the timeout");
+    return -1;
+  }
+
+ private:
+  std::filesystem::path out_;
+  pid_t pid_ = 0;
 };
 
 // Bitwise equality of two doubles (NaN payloads too), so a test fails on
@@ -330,6 +401,71 @@ TEST_CASE("robot namespaces follow the ROS 2 rules and map to rt/ topic names",
   CHECK_FALSE(dds::IsValidNamespace("a//b", &error));
   CHECK_FALSE(dds::IsValidNamespace("a/", &error));
   CHECK_THROWS_AS(dds::TopicName("a b", "ee_pose"), InvalidArgument);
+}
+
+struct QosFacts {
+  dds_reliability_kind_t reliability;
+  std::int32_t depth;
+  dds_durability_kind_t durability;
+  bool liveliness;  // automatic with a 1 s lease
+};
+
+void CheckQos(const dds::Qos& qos, const QosFacts& expected) {
+  dds_reliability_kind_t reliability{};
+  dds_duration_t blocking = 0;
+  REQUIRE(dds_qget_reliability(qos.get(), &reliability, &blocking));
+  CHECK(reliability == expected.reliability);
+  dds_history_kind_t history{};
+  std::int32_t depth = 0;
+  REQUIRE(dds_qget_history(qos.get(), &history, &depth));
+  CHECK(history == DDS_HISTORY_KEEP_LAST);
+  CHECK(depth == expected.depth);
+  dds_durability_kind_t durability{};
+  REQUIRE(dds_qget_durability(qos.get(), &durability));
+  CHECK(durability == expected.durability);
+  dds_liveliness_kind_t liveliness{};
+  dds_duration_t lease = 0;
+  const bool has_liveliness = dds_qget_liveliness(qos.get(), &liveliness, &lease);
+  CHECK(has_liveliness == expected.liveliness);
+  if (expected.liveliness) {
+    CHECK(liveliness == DDS_LIVELINESS_AUTOMATIC);
+    CHECK(lease == DDS_SECS(1));
+  }
+  std::uint32_t n = 0;
+  dds_data_representation_id_t* ids = nullptr;
+  REQUIRE(dds_qget_data_representation(qos.get(), &n, &ids));
+  REQUIRE(n == 1u);
+  CHECK(ids[0] == DDS_DATA_REPRESENTATION_XCDR1);
+  dds_free(ids);
+}
+
+TEST_CASE("the protocol's topics have their names, types and QoS profiles", "[adapters][dds]") {
+  CheckQos(dds::StateQos(), {DDS_RELIABILITY_BEST_EFFORT, 1, DDS_DURABILITY_VOLATILE, false});
+  CheckQos(dds::CommandQos(), {DDS_RELIABILITY_RELIABLE, 1, DDS_DURABILITY_VOLATILE, false});
+  CheckQos(dds::ControlQos(), {DDS_RELIABILITY_RELIABLE, 8, DDS_DURABILITY_VOLATILE, false});
+  CheckQos(dds::StatusQos(), {DDS_RELIABILITY_RELIABLE, 1, DDS_DURABILITY_TRANSIENT_LOCAL, true});
+  CheckQos(dds::HeartbeatQos(), {DDS_RELIABILITY_BEST_EFFORT, 1, DDS_DURABILITY_VOLATILE, true});
+
+  dds::Participant participant(49, dds::LoopbackConfig());
+  const dds::ProtocolTopics topics(participant, "/lab/cell1");
+  const auto check = [](const dds::Topic& topic, const char* name, const char* type,
+                        dds::Qos (*profile)()) {
+    CHECK(topic.name() == std::string("rt/lab/cell1/") + name);
+    CHECK(std::string(topic.descriptor().m_typename) == type);
+    CHECK(topic.profile() == profile);
+  };
+  check(topics.cmd_twist, "cmd_twist", "geometry_msgs::msg::dds_::TwistStamped_", dds::CommandQos);
+  check(topics.ee_pose, "ee_pose", "geometry_msgs::msg::dds_::PoseStamped_", dds::StateQos);
+  check(topics.wrench, "wrench", "geometry_msgs::msg::dds_::WrenchStamped_", dds::StateQos);
+  check(topics.episode_state, "episode_state", "boptgmm_msgs::msg::dds_::EpisodeState_", dds::StateQos);
+  check(topics.reset_request, "reset_request", "boptgmm_msgs::msg::dds_::ResetRequest_", dds::ControlQos);
+  check(topics.reset_reply, "reset_reply", "boptgmm_msgs::msg::dds_::ResetReply_", dds::ControlQos);
+  check(topics.robot_status, "robot_status", "boptgmm_msgs::msg::dds_::RobotStatus_", dds::StatusQos);
+  check(topics.heartbeat, "heartbeat", "boptgmm_msgs::msg::dds_::Heartbeat_", dds::HeartbeatQos);
+  check(topics.fault_injection, "fault_injection", "boptgmm_msgs::msg::dds_::FaultInjection_",
+        dds::ControlQos);
+  const dds::Topic bare(participant, boptgmm_msgs_msg_dds__Heartbeat__desc, "rt/bare", dds::HeartbeatQos());
+  CHECK_THROWS_WITH(dds::Writer(participant, bare), Catch::Contains("without a QoS profile"));
 }
 
 TEST_CASE("stamps convert to nanoseconds and back", "[adapters][dds]") {
@@ -383,6 +519,14 @@ TEST_CASE("a participant on a loopback domain writes and takes a sample, and its
   CHECK_THROWS_WITH(dds::Participant(40, "<CycloneDDS/>"),
                     Catch::Contains("already uses it"));
   CHECK_THROWS_AS(dds::Participant(233, ""), InvalidArgument);
+  // A configuration file given as a URI, as --dds-config takes it.
+  const std::filesystem::path file =
+      std::filesystem::temp_directory_path() / ("loopback_" + std::to_string(::getpid()) + ".xml");
+  std::ofstream(file) << dds::LoopbackConfig();
+  CHECK_NOTHROW(dds::Participant(52, "file://" + file.string()));
+  std::filesystem::remove(file);
+  CHECK_THROWS_WITH(dds::Participant(53, "file:///nonexistent/cyclone.xml"),
+                    Catch::Contains("cannot create the DDS domain"));
   CHECK_THROWS_WITH(dds::Participant(41, "<CycloneDDS><Domain><Nonsense/></Domain></CycloneDDS>"),
                     Catch::Contains("cannot create the DDS domain"));
 }
@@ -427,6 +571,9 @@ TEST_CASE("a lock-step robot server steps bit for bit as the in-process environm
       const Eigen::Vector3d v = demonstrator->Command(sample.observation);
       expected = reference->Step(v);
       peer.Command(sample.stamp_ns, v);
+      // In the second episode every command is sent twice, as a client that
+      // repeats an unanswered command would: the robot steps once.
+      if (seed == 12) peer.Command(sample.stamp_ns, v);
       const Sample next = peer.Next(sample.stamp_ns);
       REQUIRE(next.step == sample.step + 1);
       CHECK(next.stamp_ns == reply.first_stamp_ns + next.step * period_ns);
@@ -452,7 +599,48 @@ TEST_CASE("a lock-step robot server steps bit for bit as the in-process environm
   const DdsRobotServerSummary summary = server.Stop();
   CHECK(summary.resets_accepted == 4u);
   CHECK(summary.steps == total_steps + 1);
-  CHECK(summary.commands_ignored == 1u);
+  CHECK(summary.commands_ignored >= 1u);  // repeats taken after their step, and the stale one
+  CHECK(summary.wakeups < 10 * summary.steps + 100);
+}
+
+TEST_CASE("door and hatch episodes step bit for bit too, and a non-finite command ends one with "
+          "status 4 and the environment's message",
+          "[adapters][dds]") {
+  for (const std::string task : {"door", "hatch"}) {
+    ServerThread server(ServerConfig(54, task, DdsRobotMode::kLockStep), task);
+    Peer peer(54, task);
+    const auto reference_factory = FactoryFor(task);
+    const auto reference = reference_factory->Create();
+    const std::unique_ptr<EpisodeController> demonstrator =
+        MakeScriptedDemonstrator(DefaultTaskParameters(task));
+    REQUIRE(peer.Reset(1, 61, task).accepted);
+    Observation expected = reference->Reset(61);
+    Sample sample = peer.Next(0);
+    CheckSameObservation(sample.observation, expected);
+    demonstrator->Begin(61, sample.observation);
+    double largest_auxiliary = 0.0;
+    // The hatch episode gets a NaN command at step 40.
+    while (sample.status == 0) {
+      Eigen::Vector3d v = demonstrator->Command(sample.observation);
+      if (task == "hatch" && sample.step == 40) v.x() = std::nan("");
+      const StepResult result = reference->Step(v);
+      peer.Command(sample.stamp_ns, v);
+      sample = peer.Next(sample.stamp_ns);
+      CheckSameObservation(sample.observation, result.observation);
+      REQUIRE(sample.status == Code(result.status));
+      largest_auxiliary = std::max(largest_auxiliary, std::abs(sample.observation.auxiliary_joint));
+    }
+    if (task == "door") {
+      CHECK(sample.status == 1);
+      CHECK(largest_auxiliary > 0.1);  // the handle turned: the auxiliary joint travels
+      CHECK(sample.message.empty());
+    } else {
+      CHECK(sample.status == 4);
+      CHECK(sample.step == 41u);
+      CHECK(sample.message == reference->FailureMessage());
+      CHECK_FALSE(sample.message.empty());
+    }
+  }
 }
 
 TEST_CASE("a reset for another task is refused with the reason", "[adapters][dds]") {
@@ -544,6 +732,134 @@ TEST_CASE("a real-time robot stops the end effector when commands stop (its watc
   const Reply again = peer.Reset(2, 22, "drawer");
   REQUIRE(again.accepted);
   CHECK(again.first_stamp_ns > b.stamp_ns);
+  // It waits between ticks instead of spinning: a few wakeups per step
+  // (a tick, a command, a status or republish timeout), not thousands.
+  const DdsRobotServerSummary summary = server.Stop();
+  CHECK(summary.steps >= b.step);
+  CHECK(summary.wakeups < 10 * summary.steps + 100);
+}
+
+TEST_CASE("a frozen robot steps and publishes nothing until cleared, then goes on from where it was",
+          "[adapters][dds]") {
+  DdsRobotServerConfig config = ServerConfig(47, "cell", DdsRobotMode::kLockStep);
+  config.faults.push_back({RobotFaultKind::kFreeze, 0, 2, ""});  // after step 2, until cleared
+  ServerThread server(config, "hatch");
+  Peer peer(47, "cell");
+  REQUIRE(peer.Reset(1, 5, "hatch").accepted);
+  Sample sample = peer.Next(0);
+  for (int i = 0; i < 2; ++i) {
+    peer.Command(sample.stamp_ns, Eigen::Vector3d(0.01, 0.0, 0.0));
+    sample = peer.Next(sample.stamp_ns);
+  }
+  REQUIRE(sample.step == 2u);
+  peer.Command(sample.stamp_ns, Eigen::Vector3d(0.01, 0.0, 0.0));  // frozen: not executed
+  // Two status samples later (0.5 s apart) the robot is alive and still at step 2.
+  peer.WaitStatus([](const Status&) { return true; });
+  peer.WaitStatus([](const Status&) { return true; });
+  peer.Inject(RobotFaultKind::kClear, 0, 0, "");
+  const Sample again = peer.Next(sample.stamp_ns - 1);  // republished after the freeze
+  CHECK(again.stamp_ns == sample.stamp_ns);
+  CHECK(again.step == 2u);
+  peer.Command(again.stamp_ns, Eigen::Vector3d(0.01, 0.0, 0.0));
+  CHECK(peer.Next(again.stamp_ns).step == 3u);
+  const DdsRobotServerSummary summary = server.Stop();
+  CHECK(summary.steps == 3u);
+  CHECK(summary.commands_ignored == 1u);
+}
+
+TEST_CASE("delayed commands take effect no sooner than the delay and step as undelayed ones",
+          "[adapters][dds]") {
+  DdsRobotServerConfig config = ServerConfig(48, "cell", DdsRobotMode::kLockStep);
+  config.faults.push_back({RobotFaultKind::kDelayCommands, 300, 0, ""});
+  ServerThread server(config, "drawer");
+  Peer peer(48, "cell");
+  REQUIRE(peer.Reset(1, 31, "drawer").accepted);
+  const auto reference_factory = FactoryFor("drawer");
+  const auto reference = reference_factory->Create();
+  reference->Reset(31);
+  Sample sample = peer.Next(0);
+  const Eigen::Vector3d v(-0.02, 0.01, 0.0);
+  const auto sent = Clock::now();
+  peer.Command(sample.stamp_ns, v);
+  const Sample next = peer.Next(sample.stamp_ns);
+  CHECK(Clock::now() - sent >= std::chrono::milliseconds(300));
+  CHECK(next.step == 1u);
+  CheckSameObservation(next.observation, reference->Step(v).observation);
+}
+
+TEST_CASE("dropped state is published again once the drop ends, unchanged", "[adapters][dds]") {
+  // Injected from the start (as --fault does), so it is there before the
+  // first step: it acts after step 1.
+  DdsRobotServerConfig config = ServerConfig(39, "cell", DdsRobotMode::kLockStep);
+  config.faults.push_back({RobotFaultKind::kDropState, 400, 1, ""});
+  ServerThread server(config, "door");
+  Peer peer(39, "cell");
+  REQUIRE(peer.Reset(1, 41, "door").accepted);
+  const auto reference_factory = FactoryFor("door");
+  const auto reference = reference_factory->Create();
+  reference->Reset(41);
+  Sample sample = peer.Next(0);
+  const Eigen::Vector3d v(0.01, 0.0, -0.01);
+  const auto sent = Clock::now();  // the drop starts after this command's step
+  peer.Command(sample.stamp_ns, v);
+  sample = peer.Next(sample.stamp_ns);  // step 1, published before the drop starts
+  REQUIRE(sample.step == 1u);
+  CheckSameObservation(sample.observation, reference->Step(v).observation);
+  peer.Command(sample.stamp_ns, v);  // stepped, but its sample is dropped for 400 ms
+  const Sample late = peer.Next(sample.stamp_ns);
+  CHECK(Clock::now() - sent >= std::chrono::milliseconds(400));
+  CHECK(late.step == 2u);
+  CHECK(late.stamp_ns == sample.stamp_ns + 33'333'333);
+  CheckSameObservation(late.observation, reference->Step(v).observation);
+}
+
+TEST_CASE("bopt-gmm-simbot serves across processes bit for bit and exits at once on an exit fault",
+          "[adapters][dds]") {
+  SimbotProcess simbot({"--task", "hatch", "--namespace", "proc", "--domain", "50", "--dds-config",
+                        dds::LoopbackConfig(), "--fault", "exit:after=3"});
+  simbot.WaitForOutput("serving hatch on domain 50 namespace proc (lock-step)\n");
+  Peer peer(50, "proc");
+  const auto reference_factory = FactoryFor("hatch");
+  const auto reference = reference_factory->Create();
+  const Reply reply = peer.Reset(1, 77, "hatch");
+  REQUIRE(reply.accepted);
+  CHECK(SameBits(reply.start, reference->Reset(77).p_object_ee));
+  Sample sample = peer.Next(0);
+  for (int i = 0; i < 2; ++i) {
+    const Eigen::Vector3d v(0.02, -0.01, 0.005);
+    peer.Command(sample.stamp_ns, v);
+    sample = peer.Next(sample.stamp_ns);
+    CheckSameObservation(sample.observation, reference->Step(v).observation);
+  }
+  peer.Command(sample.stamp_ns, Eigen::Vector3d::Zero());  // the third step: then _exit(3)
+  CHECK(simbot.Wait() == 3);
+}
+
+TEST_CASE("bopt-gmm-simbot ends a running episode with status 5 and exits 0 on SIGTERM",
+          "[adapters][dds]") {
+  SimbotProcess simbot({"--task", "drawer", "--namespace", "term", "--domain", "51",
+                        "--dds-config", dds::LoopbackConfig()});
+  simbot.WaitForOutput("serving drawer on domain 51 namespace term (lock-step)\n");
+  Peer peer(51, "term");
+  REQUIRE(peer.Reset(1, 3, "drawer").accepted);
+  Sample sample = peer.Next(0);
+  peer.Command(sample.stamp_ns, Eigen::Vector3d(0.0, 0.0, 0.01));
+  sample = peer.Next(sample.stamp_ns);
+  simbot.Signal(SIGTERM);
+  const Sample last = peer.Next(sample.stamp_ns);
+  CHECK(last.status == 5);
+  CHECK(last.message == "robot server stopped");
+  CHECK(last.step == 1u);
+  CHECK(simbot.Wait() == 0);
+}
+
+TEST_CASE("bopt-gmm-simbot refuses bad flags with exit code 2", "[adapters][dds]") {
+  for (const auto& args : std::vector<std::vector<std::string>>{
+           {"--task", "drawr"}, {"--namespace", "a b", "--task", "door"},
+           {"--fault", "boom", "--task", "door"}, {"--mode", "fast", "--task", "door"}}) {
+    SimbotProcess simbot(args);
+    CHECK(simbot.Wait() == 2);
+  }
 }
 
 TEST_CASE("a robot server config names the field it refuses", "[adapters][dds]") {
