@@ -118,6 +118,8 @@ inline int RunBoptGmm(const TempDir& dir, std::vector<std::string> args, int sec
   ChildProcess process(args, dir / ".bopt-gmm.log", dir.path());
   const int code = process.Wait(seconds);
   *log = process.log();
+  // Shown with the next assertion, which is usually the one on the code.
+  if (code != 0) UNSCOPED_INFO("bopt-gmm exited with " << code << ":\n" << *log);
   return code;
 }
 

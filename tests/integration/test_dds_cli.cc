@@ -348,7 +348,7 @@ TEST_CASE("a fault status aborts the episode and stops the run with the robot's 
           "[integration][dds]") {
   TempDir dir;
   ChildProcess simbot(
-      SimbotArgs(97, "cell", {"--fault", "fault-status:after=3000,message=joint 4 overheated"}),
+      SimbotArgs(97, "cell", {"--fault", "fault-status:after=30000,message=joint 4 overheated"}),
       dir / "simbot.log");
   std::string log;
   const int code = RunBoptGmm(dir, Join(Join(kRun, {"--db", "fault.db"}), DdsFlags(97, "cell")),

@@ -55,6 +55,15 @@ constexpr std::uint8_t kStateAborted = 5;
 
 constexpr auto kHeartbeatPeriod = std::chrono::milliseconds(100);
 
+// Reset request ids, unique across the environments of this process and
+// across processes that follow one another (they start at the wall clock in
+// ns): a robot answers a request id it has seen with its old reply, so an
+// environment made after an abort must not reuse its predecessor's ids.
+std::uint64_t NextRequestId() {
+  static std::atomic<std::uint64_t> next{static_cast<std::uint64_t>(dds_time())};
+  return next.fetch_add(1, std::memory_order_relaxed);
+}
+
 std::string SecondsText(Seconds value) {
   char text[32];
   std::snprintf(text, sizeof text, "%g s", value.count());
@@ -292,7 +301,8 @@ class DdsEnvironment final : public Environment {
     ResetStateBuffers();
     fault_seen_ = false;
     lost_seen_ = false;
-    const std::uint64_t id = ++request_id_;
+    const std::uint64_t id = NextRequestId();
+    episode_seed_ = episode_seed;
     ResetRequestSample request{};
     request.request_id = id;
     request.episode_seed = episode_seed;
@@ -329,16 +339,16 @@ class DdsEnvironment final : public Environment {
     }
     awaiting_reply_ = false;
 
+    // The first state belongs to the reset: it shares reset_timeout (a
+    // robot may hold its state back while it settles).
     answered_stamp_.store(first_stamp_ - 1, std::memory_order_release);
-    const auto sample_deadline = SteadyClock::now() +
-        std::chrono::duration_cast<SteadyClock::duration>(config_.state_timeout);
     while (!TakeCompleteSample()) {
-      const int woke = Wait(sample_deadline);
+      const int woke = Wait(reply_deadline);
       if (stopped()) return false;
       if (woke < 0) {
         throw DdsRobotError("robot " + namespace_ + " accepted " + which +
                             " but sent no complete first state (" + StampsText() + ") within " +
-                            SecondsText(config_.state_timeout) + " (--state-timeout)");
+                            SecondsText(config_.reset_timeout) + " of the request (--reset-timeout)");
       }
     }
     return true;
@@ -800,6 +810,9 @@ class DdsEnvironment final : public Environment {
     take(e.wrench.get(), &wrench_, &have_wrench_);
     take(e.episode_state.get(), &state_, &have_state_);
     if (!have_pose_ || !have_wrench_ || !have_state_) return false;
+    // A sample of another episode (the robot's last one, republished) is
+    // never this episode's.
+    if (state_.episode_seed != episode_seed_) return false;
     const std::int64_t stamp = dds::ToNanoseconds(state_.header.stamp);
     if (dds::ToNanoseconds(pose_.header.stamp) != stamp || dds::ToNanoseconds(wrench_.header.stamp) != stamp) {
       return false;
@@ -998,7 +1011,7 @@ class DdsEnvironment final : public Environment {
   std::int64_t first_stamp_ = 0;
   std::uint32_t first_step_ = 0;
   int steps_ = 0;
-  std::uint64_t request_id_ = 0;
+  std::uint64_t episode_seed_ = 0;  // the running episode's
   Observation last_;
   bool halt_woke_ = false;
   bool awaiting_reply_ = false;
