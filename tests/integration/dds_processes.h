@@ -7,6 +7,7 @@
 #include <fcntl.h>
 #include <signal.h>
 #include <sqlite3.h>
+#include <sys/prctl.h>
 #include <sys/wait.h>
 #include <unistd.h>
 
@@ -39,6 +40,10 @@ class ChildProcess {
     pid_ = fork();
     REQUIRE(pid_ >= 0);
     if (pid_ == 0) {
+      // Dies with the test process, however that ends (a crash, a timeout's
+      // kill): no robot may be left serving a domain the next test uses.
+      prctl(PR_SET_PDEATHSIG, SIGKILL);
+      if (getppid() == 1) _exit(125);
       const int out = ::open(log.c_str(), O_WRONLY | O_CREAT | O_TRUNC, 0666);
       const int null = ::open("/dev/null", O_RDONLY);
       if (out < 0 || null < 0 || chdir(dir.c_str()) != 0) _exit(126);
@@ -201,6 +206,20 @@ inline std::vector<std::string> StoredHistory(const std::filesystem::path& db) {
     all.insert(all.end(), rows.begin(), rows.end());
   }
   return all;
+}
+
+/// Checks that two stored histories are equal, naming the first row that
+/// differs (the whole lists are too long to read).
+inline void CheckSameHistory(const std::vector<std::string>& actual,
+                             const std::vector<std::string>& expected) {
+  std::size_t row = 0;
+  while (row < actual.size() && row < expected.size() && actual[row] == expected[row]) ++row;
+  INFO("rows: " << actual.size() << " stored, " << expected.size() << " expected; first "
+                << "difference at row " << row << ":\n  stored:   "
+                << (row < actual.size() ? actual[row] : "(none)") << "\n  expected: "
+                << (row < expected.size() ? expected[row] : "(none)"));
+  CHECK(row == actual.size());
+  CHECK(row == expected.size());
 }
 
 }  // namespace boptgmm::testing

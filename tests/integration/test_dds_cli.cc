@@ -68,14 +68,16 @@ std::int64_t EpisodesSoFar(const std::filesystem::path& db) {
   return count;
 }
 
-// Waits (up to 120 s) until `db` holds at least `count` counted episodes.
-void AwaitEpisodes(const std::filesystem::path& db, std::int64_t count) {
+// Waits (up to 120 s) until `db`, written by `writer`, holds at least
+// `count` counted episodes.
+void AwaitEpisodes(const std::filesystem::path& db, std::int64_t count, ChildProcess& writer) {
   const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(120);
   while (std::chrono::steady_clock::now() < until) {
     if (EpisodesSoFar(db) >= count) return;
     std::this_thread::sleep_for(std::chrono::milliseconds(20));
   }
-  FAIL("fewer than " << count << " episodes stored in " << db << " after 120 s");
+  FAIL("fewer than " << count << " episodes stored in " << db << " after 120 s; its writer "
+       << (writer.running() ? "still runs" : "has ended") << " and says:\n" << writer.log());
 }
 
 TEST_CASE("optimize --robot dds against lock-step simbots stores the in-process run bit for bit",
@@ -89,7 +91,7 @@ TEST_CASE("optimize --robot dds against lock-step simbots stores the in-process 
     REQUIRE(RunBoptGmm(dir, Join(Join(kRun, {"--db", "one.db"}), DdsFlags(90, "cell1")), 300,
                        &log) == 0);
     INFO(log);
-    CHECK(StoredHistory(dir / "one.db") == expected);
+    CheckSameHistory(StoredHistory(dir / "one.db"), expected);
     CHECK(CountRows(dir / "one.db", "aborted_episodes") == 0);
   }
   SECTION("two cells") {
@@ -99,7 +101,7 @@ TEST_CASE("optimize --robot dds against lock-step simbots stores the in-process 
     REQUIRE(RunBoptGmm(dir, Join(Join(kRun, {"--db", "two.db"}), DdsFlags(91, "lab/a,lab/b")),
                        300, &log) == 0);
     INFO(log);
-    CHECK(StoredHistory(dir / "two.db") == expected);
+    CheckSameHistory(StoredHistory(dir / "two.db"), expected);
     // Both cells ran episodes (the simbot's summary: "stopped after N
     // episodes, M steps").
     REQUIRE(a.Terminate() == 0);
@@ -226,7 +228,7 @@ TEST_CASE("kill -9 of the optimiser: the simbot stops the finger and resume cont
       ChildProcess optimiser(
           Join(Join(Join({kBoptGmmBinary}, kRun), {"--db", "killed.db"}), DdsFlags(93, "cell")),
           dir / "optimiser.log", dir.path());
-      AwaitEpisodes(dir / "killed.db", 30);
+      AwaitEpisodes(dir / "killed.db", 30, optimiser);
       // Mid-episode: a step well before any episode's end.
       REQUIRE(watcher.AwaitRunningStep(20, 300, 60.0));
       optimiser.Kill();  // SIGKILL: no goodbye on DDS
@@ -247,7 +249,7 @@ TEST_CASE("kill -9 of the optimiser: the simbot stops the finger and resume cont
                                  DdsFlags(93, "cell")),
                        300, &log) == 0);
     INFO(log);
-    CHECK(StoredHistory(dir / "killed.db") == expected);
+    CheckSameHistory(StoredHistory(dir / "killed.db"), expected);
   }
   SECTION("real time: the robot's watchdog stops the finger") {
     ChildProcess simbot(SimbotArgs(94, "cell", {"--mode", "real-time", "--time-scale", "5"}),
@@ -256,7 +258,7 @@ TEST_CASE("kill -9 of the optimiser: the simbot stops the finger and resume cont
     ChildProcess optimiser(
         Join(Join(Join({kBoptGmmBinary}, kRun), {"--db", "rt.db"}), DdsFlags(94, "cell")),
         dir / "optimiser.log", dir.path());
-    AwaitEpisodes(dir / "rt.db", 10);
+    AwaitEpisodes(dir / "rt.db", 10, optimiser);
     optimiser.Kill();
     // The robot keeps publishing; within its watchdog (0.2 s robot time)
     // plus the heartbeat lease the finger stands still.
@@ -280,7 +282,7 @@ TEST_CASE("kill -9 of the lock-step simbot at random moments: aborted attempts a
       dir / "optimiser.log", dir.path());
   // After the base policy exists (its demonstrations are recorded on the
   // robot too, and an aborted recording attempt would change them).
-  AwaitEpisodes(dir / "killed.db", 1);
+  AwaitEpisodes(dir / "killed.db", 1, optimiser);
   std::mt19937 rng(20261218);
   std::uniform_int_distribution<int> pause_ms(200, 1500);
   int kills = 0;
@@ -294,7 +296,7 @@ TEST_CASE("kill -9 of the lock-step simbot at random moments: aborted attempts a
   const int code = optimiser.Wait(300);
   INFO(optimiser.log());
   REQUIRE(code == 0);
-  CHECK(StoredHistory(dir / "killed.db") == expected);
+  CheckSameHistory(StoredHistory(dir / "killed.db"), expected);
   const std::int64_t aborted = CountRows(dir / "killed.db", "aborted_episodes");
   INFO(kills << " kills, " << aborted << " aborted attempts stored");
   CHECK(kills >= 3);
@@ -337,7 +339,7 @@ TEST_CASE("a stale stream aborts the episode which is run again: the history sta
   std::string log;
   REQUIRE(RunBoptGmm(dir, Join(Join(kRun, {"--db", "stale.db"}), flags), 300, &log) == 0);
   INFO(log);
-  CHECK(StoredHistory(dir / "stale.db") == expected);
+  CheckSameHistory(StoredHistory(dir / "stale.db"), expected);
   const std::vector<std::string> aborted =
       StoredRows(dir / "stale.db", "SELECT message FROM aborted_episodes");
   REQUIRE(aborted.size() == 1);
