@@ -15,3 +15,7 @@ boptgmm_layer_options(bopt-gmm-bench)
 target_link_libraries(bopt-gmm-bench PRIVATE boptgmm::adapter_mujoco boptgmm::infrastructure)
 target_sources(bopt-gmm-bench PRIVATE bench_trial_store.cc)
 target_link_libraries(bopt-gmm-bench PRIVATE boptgmm::adapter_sqlite)
+# The DDS control loop against bopt-gmm-simbot (started from the same directory).
+target_sources(bopt-gmm-bench PRIVATE bench_dds.cc)
+target_link_libraries(bopt-gmm-bench PRIVATE boptgmm::adapter_dds)
+add_dependencies(bopt-gmm-bench bopt-gmm-simbot)

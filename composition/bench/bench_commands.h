@@ -35,4 +35,10 @@ int RunCalibrate(int argc, char** argv);
 /// AddEpisode in the SQLite store with synchronous=FULL and NORMAL.
 int RunTrialStore(int argc, char** argv);
 
+/// `dds [--episodes N] [--real-time-episodes M] [--time-scale X] [--domain D]`:
+/// the DDS control loop against bopt-gmm-simbot on loopback: latency from a
+/// state's arrival to the command's write, real-time period jitter, heap
+/// allocations per step.
+int RunDds(int argc, char** argv);
+
 }  // namespace boptgmm::bench

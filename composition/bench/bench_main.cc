@@ -20,6 +20,7 @@ constexpr Command kCommands[] = {
     {"simulation", boptgmm::bench::RunSimulation, "MuJoCo physics/control/episode throughput"},
     {"calibrate", boptgmm::bench::RunCalibrate, "task calibration: base GMM and update search"},
     {"trial-store", boptgmm::bench::RunTrialStore, "SQLite AddEpisode time, synchronous FULL/NORMAL"},
+    {"dds", boptgmm::bench::RunDds, "control loop over DDS: state-to-command latency, jitter"},
 };
 
 void PrintUsage(std::ostream& out) {

@@ -1,0 +1,223 @@
+// `bopt-gmm-bench dds`: the control loop over DDS on loopback, against a
+// bopt-gmm-simbot process in lock-step and in real time. Reports the latency
+// from a complete state sample's arrival (the moment the waitset woke with
+// it) to the answering command's dds_write returning, p50/p99/max; in real
+// time also the loop's period jitter (intervals between arrivals, and
+// between the robot's stamps); and the heap allocations per Step in this
+// process (the simbot is another process, so they are the client's and its
+// Cyclone's only).
+
+#include <fcntl.h>
+#include <signal.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdint>
+#include <cstdlib>
+#include <cstring>
+#include <filesystem>
+#include <iomanip>
+#include <iostream>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "bench_args.h"
+#include "bench_commands.h"
+#include "boptgmm/adapters/dds/dds_robot.h"
+#include "boptgmm/adapters/mujoco/mujoco_tasks.h"
+#include "boptgmm/application/episodes.h"
+// The test suite's malloc/operator new counter, compiled into this program too.
+#include "allocation_counter.h"
+
+namespace boptgmm::bench {
+namespace {
+
+// Keeps Cyclone on the loopback interface (multicast discovery there), as
+// the integration tests do.
+constexpr const char* kLoopback =
+    "<CycloneDDS><Domain><General><Interfaces>"
+    "<NetworkInterface name=\"lo\" multicast=\"true\"/>"
+    "</Interfaces><AllowMulticast>spdp</AllowMulticast></General></Domain></CycloneDDS>";
+
+struct Options {
+  int lock_step_episodes = 20;
+  int real_time_episodes = 2;
+  double time_scale = 1.0;
+  int domain = 120;
+};
+
+// bopt-gmm-simbot next to this program, killed with the object.
+class Simbot {
+ public:
+  Simbot(const Options& options, bool real_time) {
+    const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe");
+    std::vector<std::string> words = {(self.parent_path() / "bopt-gmm-simbot").string(),
+                                      "--task",
+                                      "drawer",
+                                      "--domain",
+                                      std::to_string(options.domain),
+                                      "--namespace",
+                                      "bench",
+                                      "--dds-config",
+                                      kLoopback,
+                                      "--mode",
+                                      real_time ? "real-time" : "lock-step",
+                                      "--time-scale",
+                                      real_time ? std::to_string(options.time_scale) : "1"};
+    std::vector<char*> argv;
+    for (std::string& word : words) argv.push_back(word.data());
+    argv.push_back(nullptr);
+    pid_ = fork();
+    if (pid_ == 0) {
+      const int null = open("/dev/null", O_RDWR);
+      dup2(null, STDIN_FILENO);
+      dup2(null, STDOUT_FILENO);
+      execv(argv[0], argv.data());
+      _exit(127);
+    }
+  }
+  ~Simbot() {
+    if (pid_ > 0) {
+      kill(pid_, SIGTERM);
+      waitpid(pid_, nullptr, 0);
+    }
+  }
+  Simbot(const Simbot&) = delete;
+  Simbot& operator=(const Simbot&) = delete;
+
+ private:
+  pid_t pid_ = -1;
+};
+
+double Percentile(std::vector<double> values, double p) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  const auto at = static_cast<std::size_t>(std::ceil(p * static_cast<double>(values.size()))) - 1;
+  return values[std::min(at, values.size() - 1)];
+}
+
+void PrintSpread(const char* what, const std::vector<double>& microseconds) {
+  std::cout << "  " << std::left << std::setw(34) << what << std::right << std::fixed
+            << std::setprecision(1) << " n=" << std::setw(6) << microseconds.size()
+            << "  p50 " << std::setw(8) << Percentile(microseconds, 0.50) << " us  p99 "
+            << std::setw(8) << Percentile(microseconds, 0.99) << " us  max " << std::setw(8)
+            << Percentile(microseconds, 1.0) << " us\n";
+}
+
+// Runs `episodes` drawer episodes of the scripted demonstrator against a
+// simbot; prints the loop's figures.
+int Measure(const Options& options, bool real_time, int episodes) {
+  Simbot simbot(options, real_time);
+  DdsLoopTimings timings;
+  timings.samples.reserve(static_cast<std::size_t>(episodes) * 700);
+  const MujocoTaskParameters task = DefaultTaskParameters("drawer");
+  const MujocoControllerParameters controller;
+  DdsRobotConfig config;
+  config.domain_id = options.domain;
+  config.namespaces = {"bench"};
+  config.cyclone_config = kLoopback;
+  config.robot_timeout = std::chrono::duration<double>(30.0);
+  config.expected = {.name = task.name,
+                     .horizon = controller.horizon,
+                     .control_period = std::chrono::duration<double>(1.0 / controller.control_rate_hz),
+                     .success_threshold = task.success_threshold,
+                     .progress_unit = task.progress_unit};
+  config.timings = &timings;
+  const auto environment = MakeDdsEnvironmentFactory(config)->Create();
+  const auto demonstrator = MakeScriptedDemonstrator(task);
+  std::int64_t allocations = 0;
+  long steps = 0;
+  int aborted = 0;
+  for (int e = 0; e < episodes; ++e) {
+    const Observation first = environment->Reset(static_cast<std::uint64_t>(100 + e));
+    demonstrator->Begin(static_cast<std::uint64_t>(100 + e), first);
+    Observation now = first;
+    testing::ScopedAllocationCount count;
+    for (;;) {
+      const StepResult result = environment->Step(demonstrator->Command(now));
+      ++steps;
+      now = result.observation;
+      if (result.status != EpisodeStatus::kRunning) {
+        if (result.status == EpisodeStatus::kAborted) ++aborted;
+        break;
+      }
+    }
+    count.Stop();
+    allocations += count.count();
+  }
+  const double period_us = 1e6 * config.expected.control_period.count();
+  std::vector<double> latency;
+  std::vector<double> arrival_jitter;
+  std::vector<double> stamp_jitter;
+  for (std::size_t i = 0; i < timings.samples.size(); ++i) {
+    const DdsLoopTimings::Sample& s = timings.samples[i];
+    latency.push_back(1e-3 * static_cast<double>(s.written_ns - s.arrival_ns));
+    if (i == 0) continue;
+    const DdsLoopTimings::Sample& before = timings.samples[i - 1];
+    const double stamp_step_us = 1e-3 * static_cast<double>(s.stamp_ns - before.stamp_ns);
+    // Within an episode only, and only between consecutive robot ticks.
+    if (stamp_step_us <= 0.0 || stamp_step_us > 1.5 * period_us) continue;
+    const double wall_period_us = period_us / (real_time ? options.time_scale : 1.0);
+    arrival_jitter.push_back(
+        std::abs(1e-3 * static_cast<double>(s.arrival_ns - before.arrival_ns) - wall_period_us));
+    stamp_jitter.push_back(std::abs(stamp_step_us - period_us));
+  }
+  std::cout << (real_time ? "real-time simbot" : "lock-step simbot");
+  if (real_time) std::cout << " (time scale " << options.time_scale << ")";
+  std::cout << ": " << episodes << " episodes, " << steps << " steps, " << aborted
+            << " aborted\n";
+  PrintSpread("state arrival -> dds_write returned", latency);
+  if (real_time) {
+    PrintSpread("|arrival interval - period|", arrival_jitter);
+    PrintSpread("|stamp interval - period| (robot)", stamp_jitter);
+  }
+  std::cout << "  heap allocations per Step in this process: " << std::setprecision(3)
+            << static_cast<double>(allocations) / static_cast<double>(steps) << "\n";
+  return 0;
+}
+
+}  // namespace
+
+int RunDds(int argc, char** argv) {
+  Options options;
+  for (int i = 1; i < argc; ++i) {
+    const std::string arg = argv[i];
+    const bool has_value = i + 1 < argc;
+    if (arg == "--episodes" && has_value &&
+        ParseInt(argv[++i], 1, 100000, &options.lock_step_episodes)) {
+      continue;
+    }
+    if (arg == "--real-time-episodes" && has_value &&
+        ParseInt(argv[++i], 0, 1000, &options.real_time_episodes)) {
+      continue;
+    }
+    if (arg == "--domain" && has_value && ParseInt(argv[++i], 0, 232, &options.domain)) continue;
+    if (arg == "--time-scale" && has_value) {
+      options.time_scale = std::atof(argv[++i]);
+      if (options.time_scale > 0.0 && options.time_scale <= 100.0) continue;
+    }
+    std::cout << "usage: bopt-gmm-bench dds [--episodes N] [--real-time-episodes M]\n"
+                 "                          [--time-scale X] [--domain D]\n"
+                 "Drawer episodes of the scripted demonstrator over DDS on loopback against\n"
+                 "bopt-gmm-simbot (next to this program): N in lock-step (default 20), then M\n"
+                 "in real time (default 2, 20 s each at time scale 1). Prints the latency from\n"
+                 "a state's arrival to the command's write returning, the real-time loop's\n"
+                 "period jitter, and heap allocations per step in this process.\n";
+    return arg == "--help" ? 0 : 2;
+  }
+  double load[3] = {0.0, 0.0, 0.0};
+  if (getloadavg(load, 3) == 3) std::cout << "load average before: " << load[0] << "\n";
+  int code = Measure(options, /*real_time=*/false, options.lock_step_episodes);
+  if (code == 0 && options.real_time_episodes > 0) {
+    ++options.domain;  // a fresh domain: the lock-step simbot is gone
+    code = Measure(options, /*real_time=*/true, options.real_time_episodes);
+  }
+  if (getloadavg(load, 3) == 3) std::cout << "load average after: " << load[0] << "\n";
+  return code;
+}
+
+}  // namespace boptgmm::bench
