@@ -132,7 +132,12 @@ int Measure(const Options& options, bool real_time, int episodes) {
   std::int64_t allocations = 0;
   long steps = 0;
   int aborted = 0;
+  // Where each episode's samples start in `timings`: the first robot tick
+  // after a reset comes at any phase of the robot's clock, so the interval
+  // from the step-0 state is not a period.
+  std::vector<std::size_t> episode_starts;
   for (int e = 0; e < episodes; ++e) {
+    episode_starts.push_back(timings.samples.size());
     const Observation first = environment->Reset(static_cast<std::uint64_t>(100 + e));
     demonstrator->Begin(static_cast<std::uint64_t>(100 + e), first);
     Observation now = first;
@@ -142,7 +147,10 @@ int Measure(const Options& options, bool real_time, int episodes) {
       ++steps;
       now = result.observation;
       if (result.status != EpisodeStatus::kRunning) {
-        if (result.status == EpisodeStatus::kAborted) ++aborted;
+        if (result.status == EpisodeStatus::kAborted) {
+          ++aborted;
+          std::cout << "  (episode " << e << " aborted: " << environment->FailureMessage() << ")\n";
+        }
         break;
       }
     }
@@ -156,11 +164,14 @@ int Measure(const Options& options, bool real_time, int episodes) {
   for (std::size_t i = 0; i < timings.samples.size(); ++i) {
     const DdsLoopTimings::Sample& s = timings.samples[i];
     latency.push_back(1e-3 * static_cast<double>(s.written_ns - s.arrival_ns));
-    if (i == 0) continue;
+    // Intervals within an episode, from its step-1 state on.
+    const bool first_two = std::find(episode_starts.begin(), episode_starts.end(), i) !=
+                               episode_starts.end() ||
+                           std::find(episode_starts.begin(), episode_starts.end(), i - 1) !=
+                               episode_starts.end();
+    if (i == 0 || first_two) continue;
     const DdsLoopTimings::Sample& before = timings.samples[i - 1];
     const double stamp_step_us = 1e-3 * static_cast<double>(s.stamp_ns - before.stamp_ns);
-    // Within an episode only, and only between consecutive robot ticks.
-    if (stamp_step_us <= 0.0 || stamp_step_us > 1.5 * period_us) continue;
     const double wall_period_us = period_us / (real_time ? options.time_scale : 1.0);
     arrival_jitter.push_back(
         std::abs(1e-3 * static_cast<double>(s.arrival_ns - before.arrival_ns) - wall_period_us));
@@ -175,8 +186,15 @@ int Measure(const Options& options, bool real_time, int episodes) {
     PrintSpread("|arrival interval - period|", arrival_jitter);
     PrintSpread("|stamp interval - period| (robot)", stamp_jitter);
   }
-  std::cout << "  heap allocations per Step in this process: " << std::setprecision(3)
-            << static_cast<double>(allocations) / static_cast<double>(steps) << "\n";
+  // The counter sees every thread: the heartbeat thread's writes (10 Hz)
+  // are in this figure too.
+  const double seconds = 1e-9 * static_cast<double>(timings.samples.back().written_ns -
+                                                     timings.samples.front().arrival_ns);
+  std::cout << "  heap allocations in this process during the steps: " << allocations << " in "
+            << steps << " steps (" << std::setprecision(3)
+            << static_cast<double>(allocations) / static_cast<double>(steps)
+            << " per step), over " << std::setprecision(1) << seconds << " s of heartbeats at 10 Hz"
+            << " (about " << std::setprecision(0) << 10.0 * seconds << " writes)\n";
   return 0;
 }
 
