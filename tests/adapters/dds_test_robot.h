@@ -173,6 +173,12 @@ class TestRobot {
   }
 
   void OnRequest(const boptgmm_msgs_msg_dds__ResetRequest_& request) {
+    // As the simbot does: a request id seen last is a repeated request,
+    // answered with the same reply and no second reset.
+    if (replied_ && request.request_id == last_reply_.request_id) {
+      reply_.Write(&last_reply_);
+      return;
+    }
     boptgmm_msgs_msg_dds__ResetReply_ reply{};
     reply.request_id = request.request_id;
     const bool accept = !options_.refuse_resets && !faulted_;
@@ -191,6 +197,9 @@ class TestRobot {
       in_episode_ = true;
     }
     reply_.Write(&reply);
+    last_reply_ = reply;
+    last_reply_.message = const_cast<char*>("");
+    replied_ = true;
     ++resets_;
     if (accept) PublishState(0);
     PublishStatus();
@@ -268,6 +277,8 @@ class TestRobot {
   bool in_episode_ = false;
   bool faulted_ = false;
   int nans_sent_ = 0;
+  bool replied_ = false;
+  boptgmm_msgs_msg_dds__ResetReply_ last_reply_{};
   std::atomic<int> steps_taken_{0};
   std::atomic<int> resets_{0};
   std::atomic<double> last_command_x_{0.0};

@@ -330,6 +330,21 @@ TEST_CASE("DDS: a robot that goes away mid-episode aborts it as lost; Reset wait
   CHECK(robot->steps_taken() == 1);
 }
 
+TEST_CASE("DDS: an environment made after another one resets the robot for its own seed",
+          "[adapters][dds]") {
+  // The robot answers a request id it answered last with that old reply: a
+  // new environment (the runner makes one after every aborted episode) must
+  // not reuse its predecessor's ids.
+  TestRobot robot(RobotOn(79, "cell1"));
+  const auto factory = MakeDdsEnvironmentFactory(ConfigFor(79, "cell1"));
+  factory->Create()->Reset(3);
+  const Observation first = factory->Create()->Reset(4);
+  double x = 0.0, y = 0.0, z = 0.0;
+  TestRobot::StartOf(4, &x, &y, &z);
+  CHECK(first.p_object_ee == Eigen::Vector3d(x, y, z));
+  CHECK(robot.resets() == 2);
+}
+
 TEST_CASE("DDS: several cells with one environment each run at once", "[adapters][dds]") {
   TestRobot a(RobotOn(77, "a"));
   TestRobot b(RobotOn(77, "b"));
