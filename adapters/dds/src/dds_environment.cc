@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <atomic>
 #include <chrono>
-#include <cinttypes>
 #include <cmath>
 #include <condition_variable>
 #include <cstdio>
@@ -40,7 +39,6 @@ using ResetRequestSample = boptgmm_msgs_msg_dds__ResetRequest_;
 using ResetReplySample = boptgmm_msgs_msg_dds__ResetReply_;
 using RobotStatusSample = boptgmm_msgs_msg_dds__RobotStatus_;
 using HeartbeatSample = boptgmm_msgs_msg_dds__Heartbeat_;
-using TimeSample = builtin_interfaces_msg_dds__Time_;
 
 using dds::kProtocolVersion;
 // robot_status.state
@@ -86,24 +84,10 @@ char* ReusableString(std::size_t capacity) {
   return text;
 }
 
-// A topic's own name (after the namespace): a ROS 2 name, tokens of
-// [A-Za-z0-9_] not starting with a digit, joined by single '/'.
+// A topic's own name (after the namespace): a ROS 2 relative name, the
+// same tokens as a namespace but neither empty nor starting with '/'.
 bool IsTopicName(const std::string& name) {
-  if (name.empty() || name.front() == '/' || name.back() == '/') return false;
-  bool token_start = true;
-  for (char c : name) {
-    if (c == '/') {
-      if (token_start) return false;  // "//"
-      token_start = true;
-      continue;
-    }
-    const bool alpha = (c >= 'a' && c <= 'z') || (c >= 'A' && c <= 'Z') || c == '_';
-    const bool digit = c >= '0' && c <= '9';
-    if (!alpha && !digit) return false;
-    if (token_start && digit) return false;
-    token_start = false;
-  }
-  return true;
+  return !name.empty() && name.front() != '/' && dds::IsValidNamespace(name, nullptr);
 }
 
 // Every entity of one environment, deleted with its participant (members
@@ -854,7 +838,7 @@ class DdsEnvironment final : public Environment {
   }
 
   std::string StampsText() const {
-    const auto stamp = [](bool have, const TimeSample& t) {
+    const auto stamp = [](bool have, const builtin_interfaces_msg_dds__Time_& t) {
       return have ? std::to_string(dds::ToNanoseconds(t)) + " ns" : std::string("none");
     };
     return "stamps: ee_pose " + stamp(have_pose_, pose_.header.stamp) + ", wrench " +
