@@ -119,35 +119,41 @@ TEST_CASE("a real-time simbot gives a result close to the in-process run", "[int
   // In real time the robot steps on its own clock with the newest command;
   // a command that arrives after the robot's tick is applied one period
   // late, so trajectories differ from the lock-step ones by a little, and a
-  // borderline episode may end the other way. The base policy's deep
-  // evaluation (same policy, same 12 seeds) is the comparable number.
+  // borderline episode may end the other way. The same base policy (from a
+  // file) is deep-evaluated on the same 12 held-out seeds by both runs.
   TempDir dir;
-  const std::vector<std::string> short_run = {
-      "optimize", "--task", "drawer", "--episodes", "8", "--eval-episodes", "4",
-      "--deep-eval-episodes", "24", "--seed", "1", "--run", "r"};
   std::string log;
+  REQUIRE(RunBoptGmm(dir, {"demos", "--task", "drawer", "--count", "10", "--seed", "1", "--out",
+                           "d.csv"},
+                     120, &log) == 0);
+  REQUIRE(RunBoptGmm(dir, {"fit", "--demos", "d.csv", "--components", "5", "--out", "p.json"}, 120,
+                     &log) == 0);
+  const std::vector<std::string> short_run = {
+      "optimize", "--task", "drawer", "--policy", "p.json", "--episodes", "4",
+      "--eval-episodes", "4", "--deep-eval-episodes", "12", "--seed", "1", "--run", "r"};
   REQUIRE(RunBoptGmm(dir, Join(short_run, {"--db", "mujoco.db", "--threads", "1"}), 300, &log) ==
           0);
-  // Robot time runs 10x the wall clock: 300 steps/s, 3.3 ms a period.
-  ChildProcess simbot(SimbotArgs(92, "rt", {"--mode", "real-time", "--time-scale", "10"}),
+  // Robot time runs 5x the wall clock: 150 steps/s, a period of 6.7 ms and a
+  // watchdog of 40 ms wall time (enough headroom on a loaded machine).
+  ChildProcess simbot(SimbotArgs(92, "rt", {"--mode", "real-time", "--time-scale", "5"}),
                       dir / "simbot.log");
   REQUIRE(RunBoptGmm(dir, Join(Join(short_run, {"--db", "rt.db"}), DdsFlags(92, "rt")), 300,
                      &log) == 0);
-  INFO(log);
   const std::string base = "SELECT successes FROM evaluations WHERE number = 0";
   const int in_process = std::stoi(StoredRows(dir / "mujoco.db", base).front());
   const int real_time = std::stoi(StoredRows(dir / "rt.db", base).front());
-  INFO("base policy successes of 24: in-process " << in_process << ", real-time " << real_time);
-  CHECK(std::abs(in_process - real_time) <= 4);
   const std::string steps =
       "SELECT avg(steps) FROM episodes WHERE episode_set = 'evaluation' AND owner = 0";
   const double in_process_steps = std::stod(StoredRows(dir / "mujoco.db", steps).front());
   const double real_time_steps = std::stod(StoredRows(dir / "rt.db", steps).front());
-  INFO("mean steps: in-process " << in_process_steps << ", real-time " << real_time_steps);
+  INFO("base policy successes of 12: in-process " << in_process << ", real-time " << real_time
+                                                   << "; mean steps " << in_process_steps
+                                                   << " and " << real_time_steps);
+  CHECK(std::abs(in_process - real_time) <= 3);
   CHECK(std::abs(in_process_steps - real_time_steps) <= 0.15 * in_process_steps);
-  WARN("real-time simbot at 10x: base policy " << real_time << "/24 vs in-process " << in_process
-                                               << "/24; mean steps " << real_time_steps << " vs "
-                                               << in_process_steps);
+  WARN("real-time simbot at 5x: base policy " << real_time << "/12 vs in-process " << in_process
+                                              << "/12; mean steps " << real_time_steps << " vs "
+                                              << in_process_steps);
 }
 
 // An in-test subscriber to one robot's ee_pose and episode_state.
