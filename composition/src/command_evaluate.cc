@@ -52,7 +52,7 @@ po::options_description Options() {
        "MJCF model to load instead of the shipped one")
       ("format", po::value<std::string>()->value_name("FMT")->default_value("text"),
        "text or json");
-  AddRobotOptions(options);
+  AddRobotOptions(options, /*with_operator=*/false);
   return options;
 }
 

@@ -43,7 +43,7 @@ bool Given(const Invocation& in, const char* flag) {
 
 }  // namespace
 
-void AddRobotOptions(po::options_description& options) {
+void AddRobotOptions(po::options_description& options, bool with_operator) {
   const DdsRobotConfig defaults;
   options.add_options()
       ("robot", po::value<std::string>()->value_name("R")->default_value("mujoco"),
@@ -69,7 +69,9 @@ void AddRobotOptions(po::options_description& options) {
        "with --robot dds: how long a reset may take (a person may be resetting the scene)")
       ("scene-reset-by-operator", po::bool_switch()->default_value(false),
        "with --robot dds: a person resets the scene before every episode (asked on the "
-       "terminal)")
+       "terminal)");
+  if (!with_operator) return;
+  options.add_options()
       ("on-fault", po::value<std::string>()->value_name("WHAT")->default_value("ask"),
        "after an aborted episode (robot lost or faulted): ask (on the terminal: Enter runs it "
        "again, q stops), retry (run it again, at most 5 times in a row) or stop; a stopped "
@@ -79,7 +81,9 @@ void AddRobotOptions(po::options_description& options) {
 RobotChoice ReadRobotOptions(const Invocation& in) {
   RobotChoice robot;
   try {
-    robot.on_fault = FaultPolicyFromString(Get<std::string>(in, "on-fault"));
+    if (in.values.count("on-fault")) {
+      robot.on_fault = FaultPolicyFromString(Get<std::string>(in, "on-fault"));
+    }
   } catch (const InvalidArgument& e) {
     throw UsageError(std::string("--on-fault: ") + e.what());
   }

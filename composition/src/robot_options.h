@@ -32,8 +32,9 @@ struct RobotChoice {
 };
 
 /// --robot, --robots, --dds-domain, --dds-config, --robot-timeout,
-/// --state-timeout, --reset-timeout, --scene-reset-by-operator and --on-fault.
-void AddRobotOptions(po::options_description& options);
+/// --state-timeout, --reset-timeout, --scene-reset-by-operator and, for
+/// commands with a cell operator (optimize, resume), --on-fault.
+void AddRobotOptions(po::options_description& options, bool with_operator = true);
 
 /// Reads the robot options.
 /// @throws UsageError naming the flag for a value out of range, a bad

@@ -115,6 +115,29 @@ TEST_CASE("optimize --robot dds against lock-step simbots stores the in-process 
   }
 }
 
+TEST_CASE("evaluate --robot dds on a lock-step simbot prints the in-process result",
+          "[integration][dds]") {
+  TempDir dir;
+  std::string log;
+  REQUIRE(RunBoptGmm(dir, {"demos", "--task", "drawer", "--count", "8", "--out", "d.csv"}, 120,
+                     &log) == 0);
+  REQUIRE(RunBoptGmm(dir, {"fit", "--demos", "d.csv", "--components", "4", "--out", "p.json"}, 120,
+                     &log) == 0);
+  const std::vector<std::string> evaluate = {"evaluate", "--task", "drawer", "--policy", "p.json",
+                                             "--episodes", "16", "--seed", "3", "--format",
+                                             "json"};
+  std::string in_process;
+  REQUIRE(RunBoptGmm(dir, Join(evaluate, {"--threads", "2"}), 300, &in_process) == 0);
+  ChildProcess a(SimbotArgs(101, "a"), dir / "a.log");
+  ChildProcess b(SimbotArgs(101, "b"), dir / "b.log");
+  std::vector<std::string> flags = DdsFlags(101, "a,b");
+  flags.resize(flags.size() - 2);  // evaluate has no operator, so no --on-fault
+  std::string on_robots;
+  REQUIRE(RunBoptGmm(dir, Join(evaluate, flags), 300, &on_robots) == 0);
+  CHECK(on_robots == in_process);
+  CHECK_THAT(in_process, Contains("\"episodes\":16"));
+}
+
 TEST_CASE("a real-time simbot gives a result close to the in-process run", "[integration][dds]") {
   // In real time the robot steps on its own clock with the newest command;
   // a command that arrives after the robot's tick is applied one period
