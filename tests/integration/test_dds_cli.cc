@@ -9,6 +9,7 @@
 #include <chrono>
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <random>
 #include <string>
 #include <thread>
@@ -355,6 +356,39 @@ TEST_CASE("a robot that never appears or answers under another namespace is a cl
   CHECK_THAT(log, Contains("under the namespace(s) cell2: check --robots (this run looks for "
                            "'cell1')"));
   CHECK(CountRows(dir / "wrong.db", "episodes") == 0);
+}
+
+TEST_CASE("robot flags: usage errors name the flag and config-file keys work like flags",
+          "[integration][dds]") {
+  TempDir dir;
+  const auto usage = [&](const std::vector<std::string>& args, const std::string& part) {
+    std::string log;
+    const int code = RunBoptGmm(dir, Join(kRun, args), 60, &log);
+    INFO(log);
+    CHECK(code == 2);
+    CHECK(CountLines(log) == 1);
+    CHECK_THAT(log, Contains(part));
+  };
+  usage({"--robots", "a"}, "--robots needs --robot dds");
+  usage({"--robot", "ros"}, "--robot must be mujoco or dds, got 'ros'");
+  usage({"--robot", "dds", "--robots", "a,/a"}, "--robots: robot namespace '/a' is given twice");
+  usage({"--robot", "dds", "--robots", "cell-1"}, "--robots: invalid robot namespace 'cell-1'");
+  usage({"--robot", "dds", "--state-timeout", "0.01"},
+        "--state-timeout: state_timeout 0.01 s is below one control period");
+  usage({"--robot", "dds", "--dds-domain", "300"}, "--dds-domain: domain_id must be in [0, 232]");
+  usage({"--robot", "dds", "--reset-timeout", "-1"}, "--reset-timeout must be in (0, 1e6] seconds");
+  usage({"--robot", "dds", "--on-fault", "pray"}, "--on-fault:");
+  // The same settings from a config file.
+  std::ofstream(dir / "robot.cfg") << "robot = dds\nrobots = nobody\ndds-domain = 102\n"
+                                      "robot-timeout = 1\n";
+  std::string log;
+  CHECK(RunBoptGmm(dir, Join(kRun, {"--config", "robot.cfg", "--db", "cfg.db"}), 60, &log) == 1);
+  CHECK_THAT(log, Contains("no robot answered on DDS domain 102 at rt/nobody/robot_status"));
+  // The graph names the DDS environment in place of MuJoCo's.
+  REQUIRE(RunBoptGmm(dir, {"graph", "--robot", "dds"}, 60, &log) == 0);
+  CHECK_THAT(log, Contains("environment:dds"));
+  CHECK_THAT(log, Contains("cell-operator:terminal"));
+  CHECK_THAT(log, !Contains("environment:mujoco"));
 }
 
 TEST_CASE("a stale stream aborts the episode which is run again: the history stays exact",
