@@ -45,6 +45,18 @@ std::vector<std::string> InProcessHistory(const TempDir& dir, const std::string&
   return StoredHistory(dir / db);
 }
 
+// Writes p.json in `dir`: a drawer policy of `components` components fitted
+// to `count` recorded demonstrations (in-process).
+void WritePolicyFile(const TempDir& dir, int count, int components) {
+  std::string log;
+  REQUIRE(RunBoptGmm(dir, {"demos", "--task", "drawer", "--count", std::to_string(count), "--seed",
+                           "1", "--out", "d.csv"},
+                     120, &log) == 0);
+  REQUIRE(RunBoptGmm(dir, {"fit", "--demos", "d.csv", "--components", std::to_string(components),
+                           "--out", "p.json"},
+                     120, &log) == 0);
+}
+
 std::int64_t CountRows(const std::filesystem::path& db, const std::string& table) {
   if (!std::filesystem::exists(db)) return 0;
   const std::vector<std::string> rows = StoredRows(db, "SELECT count(*) FROM " + table);
@@ -120,10 +132,7 @@ TEST_CASE("evaluate --robot dds on a lock-step simbot prints the in-process resu
           "[integration][dds]") {
   TempDir dir;
   std::string log;
-  REQUIRE(RunBoptGmm(dir, {"demos", "--task", "drawer", "--count", "8", "--out", "d.csv"}, 120,
-                     &log) == 0);
-  REQUIRE(RunBoptGmm(dir, {"fit", "--demos", "d.csv", "--components", "4", "--out", "p.json"}, 120,
-                     &log) == 0);
+  WritePolicyFile(dir, 8, 4);
   const std::vector<std::string> evaluate = {"evaluate", "--task", "drawer", "--policy", "p.json",
                                              "--episodes", "16", "--seed", "3", "--format",
                                              "json"};
@@ -147,11 +156,7 @@ TEST_CASE("a real-time simbot gives a result close to the in-process run", "[int
   // file) is deep-evaluated on the same 12 held-out seeds by both runs.
   TempDir dir;
   std::string log;
-  REQUIRE(RunBoptGmm(dir, {"demos", "--task", "drawer", "--count", "10", "--seed", "1", "--out",
-                           "d.csv"},
-                     120, &log) == 0);
-  REQUIRE(RunBoptGmm(dir, {"fit", "--demos", "d.csv", "--components", "5", "--out", "p.json"}, 120,
-                     &log) == 0);
+  WritePolicyFile(dir, 10, 5);
   const std::vector<std::string> short_run = {
       "optimize", "--task", "drawer", "--policy", "p.json", "--episodes", "4",
       "--eval-episodes", "4", "--deep-eval-episodes", "12", "--seed", "1", "--run", "r"};
@@ -247,6 +252,16 @@ class RobotWatcher {
   dds::Reader state_;
 };
 
+// The robot still publishes ee_pose, and it does not change over 0.5 s.
+void CheckFingerStill(RobotWatcher& watcher) {
+  Eigen::Vector3d before = Eigen::Vector3d::Zero();
+  Eigen::Vector3d after = Eigen::Vector3d::Ones();
+  REQUIRE(watcher.NextPose(5.0, &before));
+  std::this_thread::sleep_for(std::chrono::milliseconds(500));
+  REQUIRE(watcher.NextPose(5.0, &after));
+  CHECK(before == after);
+}
+
 TEST_CASE("kill -9 of the optimiser: the simbot stops the finger and resume continues bit-identically",
           "[integration][dds]") {
   TempDir dir;
@@ -268,12 +283,7 @@ TEST_CASE("kill -9 of the optimiser: the simbot stops the finger and resume cont
     std::string message;
     REQUIRE(watcher.AwaitStatus(5, 15.0, &message));
     CHECK(message == "controller lost: its heartbeat's liveliness expired");
-    Eigen::Vector3d before = Eigen::Vector3d::Zero();
-    Eigen::Vector3d after = Eigen::Vector3d::Ones();
-    REQUIRE(watcher.NextPose(5.0, &before));
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
-    REQUIRE(watcher.NextPose(5.0, &after));
-    CHECK(before == after);
+    CheckFingerStill(watcher);
     std::string log;
     REQUIRE(RunBoptGmm(dir, Join({"resume", "--run", "r", "--db", "killed.db"},
                                  DdsFlags(93, "cell")),
@@ -293,12 +303,7 @@ TEST_CASE("kill -9 of the optimiser: the simbot stops the finger and resume cont
     // The robot keeps publishing; within its watchdog (0.2 s robot time)
     // plus the heartbeat lease the finger stands still.
     std::this_thread::sleep_for(std::chrono::milliseconds(1500));
-    Eigen::Vector3d before = Eigen::Vector3d::Zero();
-    Eigen::Vector3d after = Eigen::Vector3d::Ones();
-    REQUIRE(watcher.NextPose(5.0, &before));
-    std::this_thread::sleep_for(std::chrono::milliseconds(500));
-    REQUIRE(watcher.NextPose(5.0, &after));
-    CHECK(before == after);
+    CheckFingerStill(watcher);
   }
 }
 
@@ -438,10 +443,7 @@ TEST_CASE("NaN in a state sample aborts that attempt: the episode is run again a
   std::string log;
   // A base policy from a file: the in-test robot is a point mass, on which
   // the drawer's scripted demonstrator would not succeed.
-  REQUIRE(RunBoptGmm(dir, {"demos", "--task", "drawer", "--count", "6", "--out", "d.csv"}, 120,
-                     &log) == 0);
-  REQUIRE(RunBoptGmm(dir, {"fit", "--demos", "d.csv", "--components", "3", "--out", "p.json"},
-                     120, &log) == 0);
+  WritePolicyFile(dir, 6, 3);
   TestRobotOptions options;
   options.domain_id = 98;
   options.robot_namespace = "peer";

@@ -95,25 +95,22 @@ bool IsTopicName(const std::string& name) {
 struct Entities {
   Entities(const DdsRobotConfig& config, const std::string& name_space)
       : participant(config.domain_id, config.cyclone_config),
-        cmd_twist_topic(participant, geometry_msgs_msg_dds__TwistStamped__desc,
-                        dds::TopicName(name_space, config.topics.cmd_twist), dds::CommandQos()),
-        reset_request_topic(participant, boptgmm_msgs_msg_dds__ResetRequest__desc,
-                            dds::TopicName(name_space, config.topics.reset_request),
-                            dds::ControlQos()),
-        heartbeat_topic(participant, boptgmm_msgs_msg_dds__Heartbeat__desc,
-                        dds::TopicName(name_space, config.topics.heartbeat), dds::HeartbeatQos()),
-        ee_pose_topic(participant, geometry_msgs_msg_dds__PoseStamped__desc,
-                      dds::TopicName(name_space, config.topics.ee_pose), dds::StateQos()),
-        wrench_topic(participant, geometry_msgs_msg_dds__WrenchStamped__desc,
-                     dds::TopicName(name_space, config.topics.wrench), dds::StateQos()),
-        episode_state_topic(participant, boptgmm_msgs_msg_dds__EpisodeState__desc,
-                            dds::TopicName(name_space, config.topics.episode_state),
-                            dds::StateQos()),
-        reset_reply_topic(participant, boptgmm_msgs_msg_dds__ResetReply__desc,
-                          dds::TopicName(name_space, config.topics.reset_reply), dds::ControlQos()),
-        robot_status_topic(participant, boptgmm_msgs_msg_dds__RobotStatus__desc,
-                           dds::TopicName(name_space, config.topics.robot_status),
-                           dds::StatusQos()),
+        cmd_twist_topic(Make(geometry_msgs_msg_dds__TwistStamped__desc, name_space,
+                             config.topics.cmd_twist, dds::CommandQos())),
+        reset_request_topic(Make(boptgmm_msgs_msg_dds__ResetRequest__desc, name_space,
+                                 config.topics.reset_request, dds::ControlQos())),
+        heartbeat_topic(Make(boptgmm_msgs_msg_dds__Heartbeat__desc, name_space,
+                             config.topics.heartbeat, dds::HeartbeatQos())),
+        ee_pose_topic(Make(geometry_msgs_msg_dds__PoseStamped__desc, name_space,
+                           config.topics.ee_pose, dds::StateQos())),
+        wrench_topic(Make(geometry_msgs_msg_dds__WrenchStamped__desc, name_space,
+                          config.topics.wrench, dds::StateQos())),
+        episode_state_topic(Make(boptgmm_msgs_msg_dds__EpisodeState__desc, name_space,
+                                 config.topics.episode_state, dds::StateQos())),
+        reset_reply_topic(Make(boptgmm_msgs_msg_dds__ResetReply__desc, name_space,
+                               config.topics.reset_reply, dds::ControlQos())),
+        robot_status_topic(Make(boptgmm_msgs_msg_dds__RobotStatus__desc, name_space,
+                                config.topics.robot_status, dds::StatusQos())),
         cmd_twist(participant, cmd_twist_topic, dds::CommandQos()),
         reset_request(participant, reset_request_topic, dds::ControlQos()),
         ee_pose(participant, ee_pose_topic, dds::StateQos()),
@@ -121,6 +118,11 @@ struct Entities {
         episode_state(participant, episode_state_topic, dds::StateQos()),
         reset_reply(participant, reset_reply_topic, dds::ControlQos()),
         robot_status(participant, robot_status_topic, dds::StatusQos()) {}
+
+  dds::Topic Make(const dds_topic_descriptor_t& type, const std::string& name_space,
+                  const std::string& name, const dds::Qos& qos) const {
+    return dds::Topic(participant, type, dds::TopicName(name_space, name), qos);
+  }
 
   dds::Participant participant;
   dds::Topic cmd_twist_topic;
