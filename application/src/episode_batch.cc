@@ -22,7 +22,8 @@ EpisodeBatchRunner::EpisodeBatchRunner(const EnvironmentFactory& environments,
       clock_(clock),
       stop_(stop),
       cell_operator_(cell_operator),
-      workers_(static_cast<std::size_t>(executor.num_workers())) {}
+      workers_(static_cast<std::size_t>(executor.num_workers())),
+      connected_(workers_.size(), false) {}
 
 EpisodeBatchRunner::~EpisodeBatchRunner() {
   for (auto& environment : workers_) {
@@ -74,13 +75,31 @@ void EpisodeBatchRunner::Run(const EpisodeBatch& batch, const std::vector<int>& 
                "the task needs a person to reset the scene, and no operator was given")) {
         return;
       }
-      if (!environment) environment = environments_.Create(worker);
       if (!controller) {
         controller = controllers();
         if (!controller) throw InvalidArgument("the run's controller factory made no controller");
       }
       const auto begin = clock_.Monotonic();
-      EpisodeOutcome episode = RunEpisode(*environment, *controller, seed, options);
+      EpisodeOutcome episode;
+      try {
+        if (!environment) environment = environments_.Create(worker);
+        connected_[static_cast<std::size_t>(worker)] = true;
+        episode = RunEpisode(*environment, *controller, seed, options);
+      } catch (const EnvironmentUnavailable& error) {
+        // A cell that never answered in this run is a setup error; one that
+        // answered before is a robot to fix: one more aborted attempt
+        // (nothing ran, so nothing is stored), and the operator decides.
+        if (!connected_[static_cast<std::size_t>(worker)]) throw;
+        if (environment) environment->Deactivate();
+        environment.reset();
+        if (stop_.requested()) return;
+        prompt.message = error.what();
+        if (!Ask(&CellOperator::EpisodeAborted, prompt,
+                 "the robot is not available (" + prompt.message + ") and no operator was given")) {
+          return;
+        }
+        continue;
+      }
       EpisodeRecord record;
       record.set = batch.set;
       record.owner = batch.owner;

@@ -8,7 +8,9 @@
 // as well (reason kAborted); the worker then drops its environment, asks the
 // operator, and runs the episode again with the same seed on a fresh
 // environment (Create reconnects and checks the robot) unless a stop was
-// requested or the operator stopped the run.
+// requested or the operator stopped the run. A cell that answered once and
+// is unavailable now (EnvironmentUnavailable from Create or Reset) counts
+// as one more aborted attempt, with nothing stored.
 
 #include <atomic>
 #include <cstdint>
@@ -71,6 +73,9 @@ class EpisodeBatchRunner {
   const StopRequest& stop_;
   CellOperator* cell_operator_;
   std::vector<std::unique_ptr<Environment>> workers_;
+  // Per worker: whether its cell answered once in this run (then an
+  // EnvironmentUnavailable is a robot to fix, not a setup error).
+  std::vector<bool> connected_;
   std::mutex operator_mutex_;
   std::atomic<bool> operator_stopped_{false};
   std::string operator_stop_;  // written under operator_mutex_

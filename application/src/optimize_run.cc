@@ -61,9 +61,11 @@ std::string OptimizeSummary::Report() const {
   out << "run " << run << ": " << ToString(ending) << " (" << message << ")\n"
       << "  trials " << trials << ", training episodes " << training_episodes
       << ", episodes run now " << episodes_run
-      << (episodes_aborted > 0 ? " (and " + std::to_string(episodes_aborted) +
-                                     " aborted attempts, run again)"
-                               : std::string())
+      << (episodes_aborted > 0
+              ? "; " + std::to_string(episodes_aborted) +
+                    (episodes_aborted == 1 ? " aborted attempt" : " aborted attempts") +
+                    " stored apart (each episode runs again, now or on resume)"
+              : std::string())
       << "\n"
       << "  base policy  " << Percent(base) << "\n"
       << "  incumbent    " << Percent(latest()) << "\n"

@@ -123,7 +123,7 @@ std::string Environment::FailureMessage() const {
   if (last_.status != EpisodeStatus::kSimulationError && last_.status != EpisodeStatus::kAborted) {
     return "";
   }
-  if (halted_) return "halted: the episode was stopped by Environment::Halt or Deactivate";
+  if (halted_) return "halted (a stop request, a watchdog, or the cell was deactivated)";
   if (refused_command_) {
     return "non-finite velocity command (" + Precise(refused_.x()) + ", " +
            Precise(refused_.y()) + ", " + Precise(refused_.z()) + ") m/s";

@@ -58,7 +58,7 @@ class Simbot {
     std::vector<std::string> words = {(self.parent_path() / "bopt-gmm-simbot").string(),
                                       "--task",
                                       "drawer",
-                                      "--domain",
+                                      "--dds-domain",
                                       std::to_string(options.domain),
                                       "--namespace",
                                       "bench",

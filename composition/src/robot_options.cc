@@ -1,6 +1,9 @@
 #include "robot_options.h"
 
+#include <unistd.h>
+
 #include <cmath>
+#include <string>
 #include <vector>
 
 namespace boptgmm::cli {
@@ -24,6 +27,14 @@ std::vector<std::string> SplitList(const std::string& text) {
   }
   items.push_back(item);
   return items;
+}
+
+// Who this optimiser is, in its heartbeats: a second controller on a cell
+// names the first one by this.
+std::string ControllerName() {
+  char host[256] = {};
+  if (gethostname(host, sizeof host - 1) != 0) host[0] = '\0';
+  return "bopt-gmm pid " + std::to_string(getpid()) + (host[0] != '\0' ? " on " + std::string(host) : "");
 }
 
 std::chrono::duration<double> Timeout(const Invocation& in, const char* flag) {
@@ -100,7 +111,16 @@ RobotChoice ReadRobotOptions(const Invocation& in) {
   if (kind != "dds") throw UsageError("--robot must be mujoco or dds, got '" + kind + "'");
   robot.kind = RobotChoice::Kind::kDds;
   DdsRobotConfig& dds = robot.dds;
-  dds.namespaces = SplitList(Get<std::string>(in, "robots"));
+  const std::string robots = Get<std::string>(in, "robots");
+  dds.namespaces = SplitList(robots);
+  for (const std::string& name : dds.namespaces) {
+    if (name.empty()) {
+      throw UsageError("--robots '" + robots +
+                       "' has an empty entry; give one namespace per cell, e.g. --robots "
+                       "cell1,cell2");
+    }
+  }
+  dds.controller_name = ControllerName();
   dds.domain_id = Get<int>(in, "dds-domain");
   if (in.values.count("dds-config")) dds.cyclone_config = Get<std::string>(in, "dds-config");
   dds.robot_timeout = Timeout(in, "robot-timeout");

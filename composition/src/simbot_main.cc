@@ -105,7 +105,7 @@ po::options_description Options() {
       ("task", po::value<std::string>()->value_name("T"), "hatch, drawer or door (required)")
       ("namespace", po::value<std::string>()->value_name("NS")->default_value("robot"),
        "ROS 2 namespace of the topics (rt/NS/ee_pose, ...)")
-      ("domain", po::value<int>()->value_name("N")->default_value(0), "DDS domain id, 0..232")
+      ("dds-domain", po::value<int>()->value_name("N")->default_value(0), "DDS domain id, 0..232")
       ("mode", po::value<std::string>()->value_name("M")->default_value("lock-step"),
        "lock-step (one step per command, deterministic) or real-time (own clock)")
       ("time-scale", po::value<double>()->value_name("X")->default_value(1.0),
@@ -149,7 +149,7 @@ int Run(int argc, char** argv) {
 
   std::string error;
   boptgmm::DdsRobotServerConfig config;
-  config.domain_id = values["domain"].as<int>();
+  config.domain_id = values["dds-domain"].as<int>();
   config.robot_namespace = values["namespace"].as<std::string>();
   const std::string mode = values["mode"].as<std::string>();
   if (mode == "lock-step") {
@@ -160,7 +160,7 @@ int Run(int argc, char** argv) {
     throw UsageError("--mode: '" + mode + "' is not one of lock-step, real-time");
   }
   if (config.domain_id < 0 || config.domain_id > 232) {
-    throw UsageError("--domain: " + std::to_string(config.domain_id) + " is outside 0..232");
+    throw UsageError("--dds-domain: " + std::to_string(config.domain_id) + " is outside 0..232");
   }
   {
     boptgmm::DdsRobotServerConfig namespace_only;

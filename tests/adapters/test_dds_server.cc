@@ -815,7 +815,7 @@ TEST_CASE("dropped state is published again once the drop ends, unchanged", "[ad
 
 TEST_CASE("bopt-gmm-simbot serves across processes bit for bit and exits at once on an exit fault",
           "[adapters][dds]") {
-  SimbotProcess simbot({"--task", "hatch", "--namespace", "proc", "--domain", "50", "--dds-config",
+  SimbotProcess simbot({"--task", "hatch", "--namespace", "proc", "--dds-domain", "50", "--dds-config",
                         dds::LoopbackConfig(), "--fault", "exit:after=3"});
   simbot.WaitForOutput("serving hatch on domain 50 namespace proc (lock-step)\n");
   Peer peer(50, "proc");
@@ -837,7 +837,7 @@ TEST_CASE("bopt-gmm-simbot serves across processes bit for bit and exits at once
 
 TEST_CASE("bopt-gmm-simbot ends a running episode with status 5 and exits 0 on SIGTERM",
           "[adapters][dds]") {
-  SimbotProcess simbot({"--task", "drawer", "--namespace", "term", "--domain", "51",
+  SimbotProcess simbot({"--task", "drawer", "--namespace", "term", "--dds-domain", "51",
                         "--dds-config", dds::LoopbackConfig()});
   simbot.WaitForOutput("serving drawer on domain 51 namespace term (lock-step)\n");
   Peer peer(51, "term");

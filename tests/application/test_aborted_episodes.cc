@@ -102,14 +102,36 @@ struct CellScript {
   std::mutex mutex;
   // Attempts of an episode seed still to be lost (after 3 steps).
   std::map<std::uint64_t, int> losses;
+  // Resets of an episode seed still to be refused (a robot faulted).
+  std::map<std::uint64_t, int> refusals;
+  // Creates still to fail (the robot not there), and how many more to fail
+  // once the next loss happened (the robot rebooting after it).
+  int unavailable_creates = 0;
+  int unavailable_after_loss = 0;
   int configured = 0;
   std::atomic<int> halts{0};
   StopDuringEpisode* stop = nullptr;
 
   bool TakeLoss(std::uint64_t seed) {
+    if (!Take(losses, seed)) return false;
     const std::lock_guard<std::mutex> lock(mutex);
-    auto it = losses.find(seed);
-    if (it == losses.end() || it->second == 0) return false;
+    unavailable_creates += unavailable_after_loss;
+    unavailable_after_loss = 0;
+    return true;
+  }
+  bool TakeRefusal(std::uint64_t seed) { return Take(refusals, seed); }
+  bool TakeUnavailableCreate() {
+    const std::lock_guard<std::mutex> lock(mutex);
+    if (unavailable_creates == 0) return false;
+    --unavailable_creates;
+    return true;
+  }
+
+ private:
+  bool Take(std::map<std::uint64_t, int>& counts, std::uint64_t seed) {
+    const std::lock_guard<std::mutex> lock(mutex);
+    auto it = counts.find(seed);
+    if (it == counts.end() || it->second == 0) return false;
     --it->second;
     return true;
   }
@@ -128,6 +150,9 @@ class CellEnvironment final : public Environment {
   }
   void DoHalt() noexcept override { script_.halts.fetch_add(1); }
   Observation DoReset(std::uint64_t seed) override {
+    if (script_.TakeRefusal(seed)) {
+      throw EnvironmentUnavailable("robot refused the reset: fault: e-stop pressed");
+    }
     losing_ = script_.TakeLoss(seed);
     steps_ = 0;
     return inner_->Reset(seed);
@@ -160,6 +185,9 @@ class CellFactory final : public EnvironmentFactory {
 
  private:
   std::unique_ptr<Environment> DoCreate() const override {
+    if (script_.TakeUnavailableCreate()) {
+      throw EnvironmentUnavailable("no robot answered within 10 s");
+    }
     return std::make_unique<CellEnvironment>(inner_.Create(), script_, info_);
   }
   int DoCells() const override { return 2; }
@@ -296,6 +324,49 @@ TEST_CASE("aborted episodes are stored apart and run again, leaving an uninterru
     CHECK(cell.progress.aborted_messages.size() == 3);
     // The training budget counts only the episodes that counted.
     CHECK(outcome.training_episodes == 24);
+  }
+}
+
+TEST_CASE("a robot not back yet after an abort is one more attempt, not the end of the run",
+          "[application][optimize][aborted]") {
+  const RunHistory expected = UninterruptedHistory();
+  InMemoryTrialStore store;
+  Cell cell(store);
+  const std::uint64_t seed = TrainingEpisodeSeed(kRunSeed, 1, 0);
+  // Its reset is refused twice (the robot faulted), then it is lost once,
+  // and the reconnect after that fails once (the robot rebooting).
+  cell.script.losses = {{seed, 1}};
+  cell.script.refusals = {{seed, 2}};
+  cell.script.unavailable_after_loss = 1;
+  ScriptedOperator person;
+  const OptimizeSummary outcome = cell.Run(SmallRequest(), &person);
+  CHECK(outcome.ending == RunEnding::kFinished);
+  RequireSameOutcomes(store.LoadHistory("cell-run"), expected);
+  // One stored attempt (the loss); the refusals ran nothing and stored nothing.
+  CHECK(store.LoadHistory("cell-run").aborted.size() == 1);
+  REQUIRE(person.aborts.size() == 4);
+  CHECK(person.aborts[0].message == "robot refused the reset: fault: e-stop pressed");
+  CHECK(person.aborts[1].message == "robot refused the reset: fault: e-stop pressed");
+  CHECK(person.aborts[2].message == "robot lost: no state for 0.15 s");
+  CHECK(person.aborts[3].message == "no robot answered within 10 s");
+
+  SECTION("a cell that never answered is a setup error") {
+    InMemoryTrialStore other;
+    Cell absent(other);
+    absent.script.unavailable_creates = 1;
+    CHECK_THROWS_WITH(absent.Run(SmallRequest(), &person),
+                      Catch::Contains("no robot answered within 10 s"));
+  }
+  SECTION("without an operator it stops the run, resumable") {
+    InMemoryTrialStore other;
+    Cell alone(other);
+    alone.script.refusals = {{TrainingEpisodeSeed(kRunSeed, 0, 1), 1}};
+    const OptimizeSummary stopped = alone.Run(SmallRequest(), nullptr);
+    CHECK(stopped.ending == RunEnding::kInterrupted);
+    CHECK(stopped.message.find("the robot is not available (robot refused the reset") !=
+          std::string::npos);
+    CHECK(alone.Resume("cell-run", nullptr).ending == RunEnding::kFinished);
+    RequireSameOutcomes(other.LoadHistory("cell-run"), expected);
   }
 }
 

@@ -108,7 +108,7 @@ class ChildProcess {
 inline std::vector<std::string> SimbotArgs(int domain, const std::string& name_space,
                                            std::vector<std::string> extra = {}) {
   std::vector<std::string> args = {kSimbotBinary, "--task",       "drawer",
-                                   "--domain",    std::to_string(domain),
+                                   "--dds-domain",    std::to_string(domain),
                                    "--namespace", name_space,     "--dds-config",
                                    dds::LoopbackConfig()};
   args.insert(args.end(), extra.begin(), extra.end());

@@ -414,6 +414,26 @@ TEST_CASE("a stale stream aborts the episode which is run again: the history sta
   CHECK_THAT(aborted[0], Contains("stale state: robot cell sent no complete state for 0.5 s"));
 }
 
+TEST_CASE("a second optimiser on a cell that one drives already is refused, naming the first",
+          "[integration][dds]") {
+  TempDir dir;
+  ChildProcess simbot(SimbotArgs(102, "cell"), dir / "simbot.log");
+  ChildProcess first(
+      Join(Join(Join({kBoptGmmBinary}, kRun), {"--db", "first.db"}), DdsFlags(102, "cell")),
+      dir / "first.log", dir.path());
+  AwaitEpisodes(dir / "first.db", 5, first);
+  std::string log;
+  const int code = RunBoptGmm(
+      dir, Join(Join(kRun, {"--db", "second.db"}), DdsFlags(102, "cell")), 120, &log);
+  INFO(log);
+  CHECK(code == 1);
+  CHECK_THAT(log, Contains("another controller ('bopt-gmm pid "));
+  CHECK_THAT(log, Contains("is driving robot cell on DDS domain 102"));
+  CHECK_THAT(log, Contains("two controllers must never command one arm"));
+  // The second stored nothing it ran: no episode of its own reached the robot.
+  CHECK(CountRows(dir / "second.db", "episodes") == 0);
+}
+
 TEST_CASE("a fault status aborts the episode and stops the run with the robot's fault text",
           "[integration][dds]") {
   TempDir dir;
@@ -424,10 +444,13 @@ TEST_CASE("a fault status aborts the episode and stops the run with the robot's 
   const int code = RunBoptGmm(dir, Join(Join(kRun, {"--db", "fault.db"}), DdsFlags(97, "cell")),
                               300, &log);
   INFO(log);
-  // The attempt is aborted and stored apart; the retry finds the robot
-  // still faulted, which Configure refuses: the run stops, resumable.
-  CHECK(code == 1);
+  // The attempt is aborted and stored apart; each retry finds the robot
+  // still faulted (Configure refuses it: one more attempt, nothing stored),
+  // until --on-fault retry gives up: the run stops, resumable.
+  CHECK(code == 130);
   CHECK_THAT(log, Contains("reports a fault: joint 4 overheated"));
+  CHECK_THAT(log, Contains("running it again (retry 5 of 5)"));
+  CHECK_THAT(log, Contains("aborted 6 times in a row, stopping the run"));
   CHECK_THAT(log, Contains("bopt-gmm resume"));
   const std::vector<std::string> aborted =
       StoredRows(dir / "fault.db", "SELECT message FROM aborted_episodes");

@@ -206,6 +206,7 @@ class DdsEnvironment final : public Environment {
     entities_ = std::move(entities);
     try {
       Connect();
+      RefuseSecondController();
     } catch (...) {
       entities_.reset();
       throw;
@@ -533,6 +534,40 @@ class DdsEnvironment final : public Environment {
       throw DdsRobotError(who + " measures progress in '" + unit + "', this run in '" +
                           info_.progress_unit + "'");
     }
+  }
+
+  // Refuses a cell that another controller drives already: a live
+  // heartbeat writer of another participant on the cell's heartbeat topic
+  // (this environment's own writer starts only in Activate). Two
+  // controllers would command one arm, each stepping the other's episode.
+  // A controller killed a moment ago keeps a live writer until its 1 s
+  // lease ends, so a live one is watched that long before refusing.
+  void RefuseSecondController() {
+    Entities& e = *entities_;
+    dds::Reader beats(e.participant, e.heartbeat_topic, dds::HeartbeatQos());
+    const auto now = [] { return SteadyClock::now(); };
+    // Its writer is discovered with the robot's endpoints, or very soon after.
+    const auto discovery_end = now() + std::chrono::milliseconds(300);
+    dds_instance_handle_t handle = 0;
+    while (dds_get_matched_publications(beats.get(), &handle, 1) == 0 && now() < discovery_end) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(10));
+    }
+    if (dds_get_matched_publications(beats.get(), &handle, 1) <= 0) return;
+    const auto lease_end = now() + std::chrono::milliseconds(1500);
+    while (dds::AliveWriters(beats) > 0 && now() < lease_end) {
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+    if (dds::AliveWriters(beats) <= 0) return;
+    std::string who = "another controller";
+    dds::OwnedSample<boptgmm_msgs_msg_dds__Heartbeat_> beat(boptgmm_msgs_msg_dds__Heartbeat__desc);
+    if (beats.Take(&beat.value()) == 1 && beat.value().controller != nullptr &&
+        beat.value().controller[0] != '\0') {
+      who = "another controller ('" + std::string(beat.value().controller) + "')";
+    }
+    throw DdsRobotError(who + " is driving robot " + namespace_ + " on DDS domain " +
+                        std::to_string(config_.domain_id) + ": its heartbeat is live on " +
+                        Topic(config_.topics.heartbeat) +
+                        "; stop it first (two controllers must never command one arm)");
   }
 
   // Reads DCPSPublication into publications_ and refuses a writer of one of

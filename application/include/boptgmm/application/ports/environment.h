@@ -18,7 +18,19 @@
 
 #include <Eigen/Core>
 
+#include "boptgmm/domain/errors.h"
+
 namespace boptgmm {
+
+/// The device behind an environment cannot be reached or refuses now: a
+/// robot gone or restarting, faulted, not answering a reset. A person (or
+/// the device itself) may fix it, so once a cell has been connected in a
+/// run, the episode runner treats such an error from Create or Reset as one
+/// more aborted attempt and asks the operator, instead of ending the run.
+class EnvironmentUnavailable : public ExternalError {
+ public:
+  using ExternalError::ExternalError;
+};
 
 /// What the task reports after a reset and after every control period.
 struct Observation {

@@ -18,9 +18,9 @@ namespace boptgmm {
 /// A robot over DDS did not answer, answered with the wrong parameters or
 /// types, refused a reset, or DDS itself failed. The message names the
 /// domain, the topic (with its type) and the namespace involved.
-class DdsRobotError : public ExternalError {
+class DdsRobotError : public EnvironmentUnavailable {
  public:
-  using ExternalError::ExternalError;
+  using EnvironmentUnavailable::EnvironmentUnavailable;
 };
 
 /// The last part of each topic name, `rt/<namespace>/<name>`: a lab whose
