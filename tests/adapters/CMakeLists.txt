@@ -17,3 +17,8 @@ boptgmm_add_test(test_adapters_dds_client SOURCES test_dds_environment.cc
   LIBS boptgmm::adapter_dds boptgmm_dds_internal boptgmm_allocation_counter)
 # Some of its cases run bopt-gmm-simbot as a child process.
 add_dependencies(test_adapters_dds bopt-gmm-simbot)
+# The Environment contract against the Environment over DDS, served in-process
+# by the robot side over a MuJoCo task.
+boptgmm_add_test(test_adapters_dds_contract SOURCES test_dds_contract.cc
+  LIBS boptgmm::adapter_dds boptgmm_dds_internal boptgmm::adapter_mujoco boptgmm::infrastructure
+  boptgmm_allocation_counter)

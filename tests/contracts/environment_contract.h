@@ -1,6 +1,6 @@
 #pragma once
 // The Environment contract: what every implementation (the point-mass fake,
-// each MuJoCo task, later the robots) must show through the port alone, as
+// each MuJoCo task, the Environment over DDS) must show through the port alone, as
 // application/include/boptgmm/application/ports/environment.h promises it.
 //
 // Use inside a TEST_CASE:
@@ -44,6 +44,20 @@ struct EnvironmentContractOptions {
   /// Whether the task draws its start from the episode seed (then two seeds
   /// must give different first observations).
   bool randomises_start = true;
+  /// Whether every allocation the process makes while a Step runs is the
+  /// environment's (a simulation): then Step must allocate nothing. False for
+  /// a robot over DDS, whose middleware allocates on its own threads (and in a
+  /// test, the served robot's too) while the counter counts the whole process;
+  /// then the count must stay within max_allocations_per_step.
+  bool whole_process_allocations_are_ours = true;
+  /// When whole_process_allocations_are_ours is false: the most allocations
+  /// per Step the whole process may make (over n steps, at most
+  /// ceil(n * this)); the caller states where its figure comes from.
+  double max_allocations_per_step = 0.0;
+  /// Whether environments of one factory may run at the same time (a
+  /// simulation). False for one robot cell: the concurrency section then runs
+  /// its environments one after another, and still compares their results.
+  bool concurrent_environments = true;
 };
 
 namespace contract {
@@ -283,6 +297,12 @@ inline void CheckEnvironmentContract(const EnvironmentFactory& factory,
   }
 
   SECTION("Step is noexcept and allocates nothing") {
+    // The allowed count over `steps` Steps: none, or the stated bound for a
+    // process whose other threads allocate too.
+    const auto allowed = [&options](int steps) -> std::int64_t {
+      if (options.whole_process_allocations_are_ours) return 0;
+      return static_cast<std::int64_t>(std::ceil(steps * options.max_allocations_per_step));
+    };
     const auto environment = factory.Create();
     const Eigen::Vector3d still = Eigen::Vector3d::Zero();
     static_assert(noexcept(environment->Step(still)));
@@ -297,7 +317,8 @@ inline void CheckEnvironmentContract(const EnvironmentFactory& factory,
       count.Stop();
       allocations = count.count();
     }
-    CHECK(allocations == 0);
+    INFO((info.horizon + 3) << " steps");
+    CHECK(allocations <= allowed(info.horizon + 3));
     // The refusal path too (a fresh episode, so the refusal really happens).
     environment->Reset(2);
     {
@@ -310,10 +331,11 @@ inline void CheckEnvironmentContract(const EnvironmentFactory& factory,
       allocations = count.count();
       CHECK(result.status == EpisodeStatus::kSimulationError);
     }
-    CHECK(allocations == 0);
+    CHECK(allocations <= allowed(1));
   }
 
   SECTION("environments of one factory run concurrently with the same results") {
+    INFO((options.concurrent_environments ? "concurrently" : "one after another"));
     const std::vector<std::uint64_t> seeds = {11, 12, 13, 14, 15, 16};
     std::vector<std::uint64_t> serial(seeds.size());
     {
@@ -327,26 +349,31 @@ inline void CheckEnvironmentContract(const EnvironmentFactory& factory,
     std::vector<std::thread> threads;
     constexpr std::size_t kThreads = 3;
     for (std::size_t t = 0; t < kThreads; ++t) {
-      threads.emplace_back([&, t] {
+      const auto run = [&, t] {
         const auto environment = factory.Create();  // Create is thread-safe too
         for (std::size_t i = t; i < seeds.size(); i += kThreads) {
           parallel[i] = contract::EpisodeFingerprint(*environment, seeds[i],
                                                      options.moving_command, info.horizon);
         }
-      });
+      };
+      // One robot cell runs one environment at a time: each thread in turn.
+      threads.emplace_back(run);
+      if (!options.concurrent_environments) threads.back().join();
     }
-    for (std::thread& thread : threads) thread.join();
+    for (std::thread& thread : threads) {
+      if (thread.joinable()) thread.join();
+    }
     CHECK(parallel == serial);
   }
 
   SECTION("Step before a successful Reset terminates the program with a message") {
+    // Made here, stepped in the child: a child forked from a process whose
+    // other threads run (a DDS participant's, a served robot's) has only the
+    // forking thread and cannot make middleware entities of its own.
+    const auto environment = factory.Create();
     std::string err;
     const int status = contract::RunInChild(
-        [&factory] {
-          const auto environment = factory.Create();
-          environment->Step(Eigen::Vector3d::Zero());
-        },
-        &err);
+        [&environment] { environment->Step(Eigen::Vector3d::Zero()); }, &err);
     INFO("child's stderr: " << err);
     CHECK(WIFSIGNALED(status));
     CHECK((WIFSIGNALED(status) && WTERMSIG(status) == SIGABRT));
