@@ -48,12 +48,18 @@ struct Options {
   int real_time_episodes = 2;
   double time_scale = 1.0;
   int domain = 120;
+  // Robot-loss scenario: repetitions of each way of losing the robot, and
+  // the episode step after which it is lost.
+  int loss_repetitions = 0;
+  int loss_after_steps = 30;
 };
 
 // bopt-gmm-simbot next to this program, killed with the object.
 class Simbot {
  public:
-  Simbot(const Options& options, bool real_time) {
+  // `extra` is appended to the simbot's arguments (a --fault).
+  Simbot(const Options& options, bool real_time, const std::string& name_space = "bench",
+         const std::vector<std::string>& extra = {}) {
     const std::filesystem::path self = std::filesystem::read_symlink("/proc/self/exe");
     std::vector<std::string> words = {(self.parent_path() / "bopt-gmm-simbot").string(),
                                       "--task",
@@ -61,13 +67,14 @@ class Simbot {
                                       "--domain",
                                       std::to_string(options.domain),
                                       "--namespace",
-                                      "bench",
+                                      name_space,
                                       "--dds-config",
                                       kLoopback,
                                       "--mode",
                                       real_time ? "real-time" : "lock-step",
                                       "--time-scale",
                                       real_time ? std::to_string(options.time_scale) : "1"};
+    words.insert(words.end(), extra.begin(), extra.end());
     std::vector<char*> argv;
     for (std::string& word : words) argv.push_back(word.data());
     argv.push_back(nullptr);
@@ -89,6 +96,13 @@ class Simbot {
   Simbot(const Simbot&) = delete;
   Simbot& operator=(const Simbot&) = delete;
 
+  // kill -9, as a crash or a pulled cable would end it.
+  void KillNow() {
+    kill(pid_, SIGKILL);
+    waitpid(pid_, nullptr, 0);
+    pid_ = -1;
+  }
+
  private:
   pid_t pid_ = -1;
 };
@@ -108,17 +122,14 @@ void PrintSpread(const char* what, const std::vector<double>& microseconds) {
             << Percentile(microseconds, 1.0) << " us\n";
 }
 
-// Runs `episodes` drawer episodes of the scripted demonstrator against a
-// simbot; prints the loop's figures.
-int Measure(const Options& options, bool real_time, int episodes) {
-  Simbot simbot(options, real_time);
-  DdsLoopTimings timings;
-  timings.samples.reserve(static_cast<std::size_t>(episodes) * 700);
+// The optimiser side's configuration for the drawer simbot in `name_space`
+// (default timeouts: state_timeout 0.15 s).
+DdsRobotConfig DrawerConfig(const Options& options, const std::string& name_space) {
   const MujocoTaskParameters task = DefaultTaskParameters("drawer");
   const MujocoControllerParameters controller;
   DdsRobotConfig config;
   config.domain_id = options.domain;
-  config.namespaces = {"bench"};
+  config.namespaces = {name_space};
   config.cyclone_config = kLoopback;
   config.robot_timeout = std::chrono::duration<double>(30.0);
   config.expected = {.name = task.name,
@@ -126,6 +137,88 @@ int Measure(const Options& options, bool real_time, int episodes) {
                      .control_period = std::chrono::duration<double>(1.0 / controller.control_rate_hz),
                      .success_threshold = task.success_threshold,
                      .progress_unit = task.progress_unit};
+  return config;
+}
+
+// Nanoseconds on the steady clock, as DdsLoopTimings records them.
+std::int64_t SteadyNowNs() {
+  return std::chrono::duration_cast<std::chrono::nanoseconds>(
+             std::chrono::steady_clock::now().time_since_epoch())
+      .count();
+}
+
+// How the robot is lost in the loss scenario.
+enum class Loss { kKill, kDropState, kFaultStatus };
+
+// Loses a real-time drawer simbot after options.loss_after_steps steps of
+// an episode, options.loss_repetitions times (a fresh simbot and environment
+// each, in a namespace of its own); prints the wall time from the last state
+// sample's arrival (and, for a kill, from the kill) to Step returning
+// kAborted, p50/max.
+int MeasureLoss(const Options& options, Loss loss) {
+  const char* names[] = {"kill -9 of the simbot", "simbot drop-state fault",
+                         "simbot fault status"};
+  const std::string after = ":after=" + std::to_string(options.loss_after_steps);
+  std::vector<double> from_last_state_ms;
+  std::vector<double> from_kill_ms;
+  std::string message;
+  int not_aborted = 0;
+  for (int r = 0; r < options.loss_repetitions; ++r) {
+    const std::string name_space = "loss" + std::to_string(static_cast<int>(loss)) + "_" +
+                                   std::to_string(r);
+    std::vector<std::string> fault;
+    if (loss == Loss::kDropState) fault = {"--fault", "drop-state" + after + ",ms=5000"};
+    if (loss == Loss::kFaultStatus) fault = {"--fault", "fault-status" + after + ",message=bench"};
+    Simbot simbot(options, /*real_time=*/true, name_space, fault);
+    DdsLoopTimings timings;
+    timings.samples.reserve(1000);
+    DdsRobotConfig config = DrawerConfig(options, name_space);
+    config.timings = &timings;
+    const auto environment = MakeDdsEnvironmentFactory(config)->Create();
+    environment->Reset(static_cast<std::uint64_t>(200 + r));
+    std::int64_t killed_ns = 0;
+    StepResult result;
+    for (int k = 0;; ++k) {
+      if (loss == Loss::kKill && k == options.loss_after_steps) {
+        killed_ns = SteadyNowNs();
+        simbot.KillNow();
+      }
+      result = environment->Step(Eigen::Vector3d::Zero());
+      if (result.status != EpisodeStatus::kRunning) break;
+    }
+    const std::int64_t returned_ns = SteadyNowNs();
+    if (result.status != EpisodeStatus::kAborted || timings.samples.empty()) {
+      ++not_aborted;
+      continue;
+    }
+    if (message.empty()) message = environment->FailureMessage();
+    from_last_state_ms.push_back(1e-6 *
+                                 static_cast<double>(returned_ns - timings.samples.back().arrival_ns));
+    if (killed_ns != 0) from_kill_ms.push_back(1e-6 * static_cast<double>(returned_ns - killed_ns));
+  }
+  std::cout << names[static_cast<int>(loss)] << " after " << options.loss_after_steps
+            << " steps (real time, state_timeout 0.15 s): " << from_last_state_ms.size()
+            << " aborted, " << not_aborted << " not aborted\n";
+  std::cout << "  first message: " << message << "\n";
+  const auto print = [](const char* what, const std::vector<double>& ms) {
+    std::cout << "  " << std::left << std::setw(34) << what << std::right << std::fixed
+              << std::setprecision(1) << " n=" << std::setw(3) << ms.size() << "  p50 "
+              << std::setw(6) << Percentile(ms, 0.50) << " ms  max " << std::setw(6)
+              << Percentile(ms, 1.0) << " ms\n";
+  };
+  print("last state arrival -> kAborted", from_last_state_ms);
+  if (loss == Loss::kKill) print("kill -> kAborted", from_kill_ms);
+  return not_aborted == 0 ? 0 : 1;
+}
+
+// Runs `episodes` drawer episodes of the scripted demonstrator against a
+// simbot; prints the loop's figures.
+int Measure(const Options& options, bool real_time, int episodes) {
+  Simbot simbot(options, real_time);
+  DdsLoopTimings timings;
+  timings.samples.reserve(static_cast<std::size_t>(episodes) * 700);
+  const MujocoTaskParameters task = DefaultTaskParameters("drawer");
+  DdsRobotConfig config = DrawerConfig(options, "bench");
   config.timings = &timings;
   const auto environment = MakeDdsEnvironmentFactory(config)->Create();
   const auto demonstrator = MakeScriptedDemonstrator(task);
@@ -206,11 +299,18 @@ int RunDds(int argc, char** argv) {
     const std::string arg = argv[i];
     const bool has_value = i + 1 < argc;
     if (arg == "--episodes" && has_value &&
-        ParseInt(argv[++i], 1, 100000, &options.lock_step_episodes)) {
+        ParseInt(argv[++i], 0, 100000, &options.lock_step_episodes)) {
       continue;
     }
     if (arg == "--real-time-episodes" && has_value &&
         ParseInt(argv[++i], 0, 1000, &options.real_time_episodes)) {
+      continue;
+    }
+    if (arg == "--loss" && has_value && ParseInt(argv[++i], 0, 1000, &options.loss_repetitions)) {
+      continue;
+    }
+    if (arg == "--loss-after" && has_value &&
+        ParseInt(argv[++i], 1, 500, &options.loss_after_steps)) {
       continue;
     }
     if (arg == "--domain" && has_value && ParseInt(argv[++i], 0, 232, &options.domain)) continue;
@@ -220,19 +320,33 @@ int RunDds(int argc, char** argv) {
     }
     std::cout << "usage: bopt-gmm-bench dds [--episodes N] [--real-time-episodes M]\n"
                  "                          [--time-scale X] [--domain D]\n"
+                 "                          [--loss R] [--loss-after S]\n"
                  "Drawer episodes of the scripted demonstrator over DDS on loopback against\n"
                  "bopt-gmm-simbot (next to this program): N in lock-step (default 20), then M\n"
                  "in real time (default 2, 20 s each at time scale 1). Prints the latency from\n"
                  "a state's arrival to the command's write returning, the real-time loop's\n"
-                 "period jitter, and heap allocations per step in this process.\n";
+                 "period jitter, and heap allocations per step in this process.\n"
+                 "With --loss R: R times each, a real-time simbot is lost after S steps of an\n"
+                 "episode (default 30) by kill -9, its drop-state fault and a fault status;\n"
+                 "prints the wall time from the last state's arrival (and the kill) to Step\n"
+                 "returning kAborted, p50/max.\n";
     return arg == "--help" ? 0 : 2;
   }
   double load[3] = {0.0, 0.0, 0.0};
   if (getloadavg(load, 3) == 3) std::cout << "load average before: " << load[0] << "\n";
-  int code = Measure(options, /*real_time=*/false, options.lock_step_episodes);
+  int code = 0;
+  if (options.lock_step_episodes > 0) {
+    code = Measure(options, /*real_time=*/false, options.lock_step_episodes);
+  }
   if (code == 0 && options.real_time_episodes > 0) {
     ++options.domain;  // a fresh domain: the lock-step simbot is gone
     code = Measure(options, /*real_time=*/true, options.real_time_episodes);
+  }
+  if (code == 0 && options.loss_repetitions > 0) {
+    options.domain += 2;  // a fresh domain for the lost robots
+    for (const Loss loss : {Loss::kKill, Loss::kDropState, Loss::kFaultStatus}) {
+      code = std::max(code, MeasureLoss(options, loss));
+    }
   }
   if (getloadavg(load, 3) == 3) std::cout << "load average after: " << load[0] << "\n";
   return code;
