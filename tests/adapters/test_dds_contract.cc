@@ -17,19 +17,13 @@
 #include "boptgmm/adapters/dds/dds_robot_server.h"
 #include "boptgmm/adapters/mujoco/mujoco_tasks.h"
 #include "contracts/environment_contract.h"
+#include "adapters/flag_stop.h"
 #include "dds_entities.h"
 
 namespace boptgmm {
 namespace {
 
-class FlagStop final : public StopRequest {
- public:
-  void Request() { flag_ = true; }
-
- private:
-  bool DoRequested() const noexcept override { return flag_.load(); }
-  std::atomic<bool> flag_{false};
-};
+using testing::FlagStop;
 
 // A lock-step robot serving MuJoCo `task` on `domain`, namespace "contract",
 // on its own thread from construction (once its topics exist) to destruction.

@@ -28,6 +28,7 @@
 #include "boptgmm/adapters/dds/dds_robot_server.h"
 #include "boptgmm/adapters/mujoco/mujoco_tasks.h"
 #include "boptgmm/domain/errors.h"
+#include "adapters/flag_stop.h"
 #include "dds_entities.h"
 
 namespace boptgmm {
@@ -42,14 +43,7 @@ std::unique_ptr<EnvironmentFactory> FactoryFor(const std::string& task) {
   return MakeMujocoEnvironmentFactory(config);
 }
 
-class FlagStop final : public StopRequest {
- public:
-  void Request() { flag_ = true; }
-
- private:
-  bool DoRequested() const noexcept override { return flag_.load(); }
-  std::atomic<bool> flag_{false};
-};
+using testing::FlagStop;
 
 // ServeEnvironmentOverDds on its own thread with a fresh environment of
 // `task`; stops and joins on destruction.
