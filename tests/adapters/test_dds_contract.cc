@@ -102,10 +102,23 @@ testing::EnvironmentContractOptions RobotOptions() {
           .concurrent_environments = false};
 }
 
+// One TEST_CASE per task: the contract's SECTIONs must not sit in a loop.
 TEST_CASE("The drawer over DDS keeps the Environment contract", "[adapters][dds][contract]") {
   const ServedTask robot("drawer", 130);
-  const auto factory = MakeDdsEnvironmentFactory(robot.ClientConfig());
-  testing::CheckEnvironmentContract(*factory, RobotOptions());
+  testing::CheckEnvironmentContract(*MakeDdsEnvironmentFactory(robot.ClientConfig()),
+                                    RobotOptions());
+}
+
+TEST_CASE("The hatch over DDS keeps the Environment contract", "[adapters][dds][contract]") {
+  const ServedTask robot("hatch", 131);
+  testing::CheckEnvironmentContract(*MakeDdsEnvironmentFactory(robot.ClientConfig()),
+                                    RobotOptions());
+}
+
+TEST_CASE("The door over DDS keeps the Environment contract", "[adapters][dds][contract]") {
+  const ServedTask robot("door", 132);
+  testing::CheckEnvironmentContract(*MakeDdsEnvironmentFactory(robot.ClientConfig()),
+                                    RobotOptions());
 }
 
 }  // namespace
