@@ -320,7 +320,10 @@ TEST_CASE("aborted episodes are stored apart and run again, leaving an uninterru
     CHECK(person.aborts[0].task == "point-mass");
     CHECK(person.aborts[0].episode.find("episode 5") != std::string::npos);
     CHECK(person.aborts[0].cell.rfind("cell ", 0) == 0);
-    CHECK(cell.script.configured == workers + 3);
+    // (Each worker that ran an episode configured its first one; which
+    // workers run is the scheduler's choice.)
+    CHECK(cell.script.configured >= 1 + 3);
+    CHECK(cell.script.configured <= workers + 3);
     CHECK(cell.progress.aborted_messages.size() == 3);
     // The training budget counts only the episodes that counted.
     CHECK(outcome.training_episodes == 24);

@@ -56,7 +56,8 @@ struct EnvironmentContractOptions {
   double max_allocations_per_step = 0.0;
   /// Whether environments of one factory may run at the same time (a
   /// simulation). False for one robot cell: the concurrency section then runs
-  /// its environments one after another, and still compares their results.
+  /// its environments one after another, and still compares their results,
+  /// and a section that makes a second environment deactivates the first.
   bool concurrent_environments = true;
 };
 
@@ -167,6 +168,15 @@ inline void CheckEnvironmentContract(const EnvironmentFactory& factory,
     CHECK(own.simulation_substeps == info.simulation_substeps);
   }
 
+  // A fresh environment beside `in_hand`. Where environments of one factory
+  // must not coexist active (one robot cell takes one controller at a time,
+  // and refuses a second), the one in hand steps aside first; its next
+  // Reset activates it again.
+  const auto fresh_beside = [&](Environment& in_hand) {
+    if (!options.concurrent_environments) in_hand.Deactivate();
+    return factory.Create();
+  };
+
   SECTION("Reset is a function of the episode seed alone") {
     const auto environment = factory.Create();
     const Observation first = environment->Reset(5);
@@ -177,11 +187,11 @@ inline void CheckEnvironmentContract(const EnvironmentFactory& factory,
     for (int i = 0; i < options.moving_steps; ++i) environment->Step(options.moving_command);
     CHECK(SameObservation(environment->Reset(5), first));
     // Nor does the instance: a fresh one starts the same episode.
-    CHECK(SameObservation(factory.Create()->Reset(5), first));
+    CHECK(SameObservation(fresh_beside(*environment)->Reset(5), first));
     // The whole episode, not only its start.
     const std::uint64_t again =
         contract::EpisodeFingerprint(*environment, 5, options.moving_command, options.moving_steps);
-    CHECK(contract::EpisodeFingerprint(*factory.Create(), 5, options.moving_command,
+    CHECK(contract::EpisodeFingerprint(*fresh_beside(*environment), 5, options.moving_command,
                                        options.moving_steps) == again);
     if (options.randomises_start) {
       const Observation other = environment->Reset(6);
@@ -272,7 +282,7 @@ inline void CheckEnvironmentContract(const EnvironmentFactory& factory,
     // Reset activates again and starts the same episode as a fresh one.
     const Observation first = environment->Reset(5);
     CHECK(environment->state() == EnvironmentState::kActive);
-    CHECK(SameObservation(first, factory.Create()->Reset(5)));
+    CHECK(SameObservation(first, fresh_beside(*environment)->Reset(5)));
   }
 
   SECTION("Halt from another thread ends the running episode as kAborted") {
