@@ -281,16 +281,34 @@ void TrialStore::CompleteEvaluation(const std::string& run, int number, int succ
   DoCompleteEvaluation(run, number, successes);
 }
 
+namespace {
+
+// AddEpisode's and AddAbortedEpisode's checks of what names the episode;
+// returns the episode's subject for messages.
+std::string CheckEpisodeKey(const char* method, const std::string& run,
+                            const EpisodeRecord& episode) {
+  RequireRunName(method, run);
+  std::string subject = EpisodeSubject(run, episode);
+  if (episode.set != EpisodeSet::kTraining && episode.set != EpisodeSet::kEvaluation) {
+    Refuse(method, subject, "set " + std::to_string(static_cast<int>(episode.set)) + " is not an EpisodeSet");
+  }
+  RequireNonNegative(method, subject, "owner", episode.owner);
+  RequireNonNegative(method, subject, "index", episode.index);
+  RequireNonNegative(method, subject, "steps", episode.steps);
+  return subject;
+}
+
+void RequireDuration(const char* method, const std::string& subject, double seconds) {
+  if (!std::isfinite(seconds) || seconds < 0.0) {
+    Refuse(method, subject, "duration_seconds = " + Number(seconds) + " must be finite and >= 0");
+  }
+}
+
+}  // namespace
+
 void TrialStore::AddEpisode(const std::string& run, const EpisodeRecord& episode) {
   constexpr const char* kMethod = "AddEpisode";
-  RequireRunName(kMethod, run);
-  const std::string subject = EpisodeSubject(run, episode);
-  if (episode.set != EpisodeSet::kTraining && episode.set != EpisodeSet::kEvaluation) {
-    Refuse(kMethod, subject, "set " + std::to_string(static_cast<int>(episode.set)) + " is not an EpisodeSet");
-  }
-  RequireNonNegative(kMethod, subject, "owner", episode.owner);
-  RequireNonNegative(kMethod, subject, "index", episode.index);
-  RequireNonNegative(kMethod, subject, "steps", episode.steps);
+  const std::string subject = CheckEpisodeKey(kMethod, run, episode);
   switch (episode.reason) {
     case EpisodeStatus::kSuccess:
     case EpisodeStatus::kHorizon:
@@ -309,10 +327,7 @@ void TrialStore::AddEpisode(const std::string& run, const EpisodeRecord& episode
   if (!std::isfinite(episode.final_progress)) {
     Refuse(kMethod, subject, "final_progress = " + Number(episode.final_progress) + " is not finite");
   }
-  if (!std::isfinite(episode.duration_seconds) || episode.duration_seconds < 0.0) {
-    Refuse(kMethod, subject,
-           "duration_seconds = " + Number(episode.duration_seconds) + " must be finite and >= 0");
-  }
+  RequireDuration(kMethod, subject, episode.duration_seconds);
   if (episode.positions.size() != 0 && episode.positions.cols() != 3) {
     Refuse(kMethod, subject,
            "positions are " + std::to_string(episode.positions.rows()) + " x " +
@@ -324,14 +339,7 @@ void TrialStore::AddEpisode(const std::string& run, const EpisodeRecord& episode
 
 void TrialStore::AddAbortedEpisode(const std::string& run, const EpisodeRecord& episode) {
   constexpr const char* kMethod = "AddAbortedEpisode";
-  RequireRunName(kMethod, run);
-  const std::string subject = EpisodeSubject(run, episode);
-  if (episode.set != EpisodeSet::kTraining && episode.set != EpisodeSet::kEvaluation) {
-    Refuse(kMethod, subject, "set " + std::to_string(static_cast<int>(episode.set)) + " is not an EpisodeSet");
-  }
-  RequireNonNegative(kMethod, subject, "owner", episode.owner);
-  RequireNonNegative(kMethod, subject, "index", episode.index);
-  RequireNonNegative(kMethod, subject, "steps", episode.steps);
+  const std::string subject = CheckEpisodeKey(kMethod, run, episode);
   if (episode.reason != EpisodeStatus::kAborted) {
     Refuse(kMethod, subject,
            "reason '" + std::string(ToString(episode.reason)) +
@@ -340,10 +348,7 @@ void TrialStore::AddAbortedEpisode(const std::string& run, const EpisodeRecord& 
   if (std::isinf(episode.final_progress)) {
     Refuse(kMethod, subject, "final_progress = " + Number(episode.final_progress) + " is infinite");
   }
-  if (!std::isfinite(episode.duration_seconds) || episode.duration_seconds < 0.0) {
-    Refuse(kMethod, subject,
-           "duration_seconds = " + Number(episode.duration_seconds) + " must be finite and >= 0");
-  }
+  RequireDuration(kMethod, subject, episode.duration_seconds);
   if (episode.positions.size() != 0) {
     Refuse(kMethod, subject, "an aborted episode keeps no positions");
   }

@@ -21,6 +21,7 @@
 #include "boptgmm/domain/update_space.h"
 #include "boptgmm/infrastructure/thread_pool_executor.h"
 #include "fake_environment.h"
+#include "reach_task.h"
 #include "fake_trial_store.h"
 #include "support/run_history_checks.h"
 
@@ -28,38 +29,11 @@ namespace boptgmm {
 namespace {
 
 using testing::InMemoryTrialStore;
+using testing::ReachPolicy;
+using testing::ReachTask;
 using testing::RequireSameOutcomes;
 
 constexpr std::uint64_t kRunSeed = 11;
-
-testing::PointMassTask ReachTask() {
-  return {.horizon = 45,
-          .start =
-              [](RandomEngine& rng) {
-                return Eigen::Vector3d(0.5 * UniformUnit(rng), 0.2 * UniformUnit(rng) - 0.1,
-                                       0.2 * UniformUnit(rng) - 0.1);
-              },
-          .outside = [](const Eigen::Vector3d& p) {
-            return p.tail<2>().cwiseAbs().maxCoeff() > 0.3;
-          }};
-}
-
-// ṡ = −0.8 (s − g) around g = (1.02, 0, 0), one component.
-Gmm ReachPolicy() {
-  const Eigen::Matrix3d a = -0.8 * Eigen::Matrix3d::Identity();
-  const Eigen::Vector3d goal(1.02, 0.0, 0.0);
-  const Eigen::Matrix3d sigma_s = 0.05 * Eigen::Matrix3d::Identity();
-  const Eigen::Vector3d mu_s(0.5, 0.0, 0.0);
-  Eigen::VectorXd mean(6);
-  mean << mu_s, a * (mu_s - goal);
-  Eigen::MatrixXd covariance(6, 6);
-  covariance.topLeftCorner<3, 3>() = sigma_s;
-  covariance.bottomLeftCorner<3, 3>() = a * sigma_s;
-  covariance.topRightCorner<3, 3>() = (a * sigma_s).transpose();
-  covariance.bottomRightCorner<3, 3>() =
-      a * sigma_s * a.transpose() + 0.01 * Eigen::Matrix3d::Identity();
-  return Gmm(Eigen::VectorXd::Ones(1), {mean}, {covariance}, 3);
-}
 
 OptimizeRequest SmallRequest() {
   OptimizeRequest request;
@@ -70,7 +44,7 @@ OptimizeRequest SmallRequest() {
   request.settings.episodes_per_trial = 4;
   request.settings.deep_eval_episodes = 8;
   request.settings.seed = kRunSeed;
-  request.base_policy = ReachPolicy();
+  request.base_policy = ReachPolicy({0.5});
   request.software_version = "test";
   return request;
 }

@@ -22,6 +22,7 @@
 #include "boptgmm/domain/update_space.h"
 #include "boptgmm/infrastructure/thread_pool_executor.h"
 #include "fake_environment.h"
+#include "reach_task.h"
 #include "fake_trial_store.h"
 #include "support/run_history_checks.h"
 
@@ -29,45 +30,9 @@ namespace boptgmm {
 namespace {
 
 using testing::InMemoryTrialStore;
+using testing::ReachPolicy;
+using testing::ReachTask;
 using testing::RequireSameOutcomes;
-
-// A point that moves by v·dt from a seed-drawn start; success when x >= 1
-// within the horizon. A policy whose attractor lies further out reaches it
-// sooner, so the means update can raise the success rate.
-testing::PointMassTask ReachTask() {
-  return {.horizon = 45,
-          .start =
-              [](RandomEngine& rng) {
-                return Eigen::Vector3d(0.5 * UniformUnit(rng), 0.2 * UniformUnit(rng) - 0.1,
-                                       0.2 * UniformUnit(rng) - 0.1);
-              },
-          .outside = [](const Eigen::Vector3d& p) {
-            return p.tail<2>().cwiseAbs().maxCoeff() > 0.3;
-          }};
-}
-
-// ṡ = −0.8 (s − g), g = (1.02, 0, 0), from two components along x.
-Gmm ReachPolicy() {
-  const Eigen::Matrix3d a = -0.8 * Eigen::Matrix3d::Identity();
-  const Eigen::Vector3d goal(1.02, 0.0, 0.0);
-  const Eigen::Matrix3d sigma_s = 0.05 * Eigen::Matrix3d::Identity();
-  std::vector<Eigen::VectorXd> means;
-  std::vector<Eigen::MatrixXd> covariances;
-  for (const double x : {0.3, 0.8}) {
-    const Eigen::Vector3d mu_s(x, 0.0, 0.0);
-    Eigen::VectorXd mean(6);
-    mean << mu_s, a * (mu_s - goal);
-    Eigen::MatrixXd covariance(6, 6);
-    covariance.topLeftCorner<3, 3>() = sigma_s;
-    covariance.bottomLeftCorner<3, 3>() = a * sigma_s;
-    covariance.topRightCorner<3, 3>() = (a * sigma_s).transpose();
-    covariance.bottomRightCorner<3, 3>() =
-        a * sigma_s * a.transpose() + 0.01 * Eigen::Matrix3d::Identity();
-    means.push_back(mean);
-    covariances.push_back(covariance);
-  }
-  return Gmm(Eigen::Vector2d(0.5, 0.5), means, covariances, 3);
-}
 
 class SystemlessClock final : public Clock {
  private:
