@@ -1,5 +1,7 @@
 #include "episode_batch.h"
 
+#include <chrono>
+#include <thread>
 #include <utility>
 
 #include "boptgmm/domain/errors.h"
@@ -31,6 +33,46 @@ EpisodeBatchRunner::~EpisodeBatchRunner() {
   }
 }
 
+// Halts every worker's environment while a stop is requested, for as long
+// as it lives (one batch), polling every 20 ms.
+class EpisodeBatchRunner::StopWatch {
+ public:
+  StopWatch(EpisodeBatchRunner& runner, bool enabled) : runner_(runner) {
+    if (enabled) thread_ = std::thread([this] { Watch(); });
+  }
+  ~StopWatch() {
+    done_.store(true);
+    if (thread_.joinable()) thread_.join();
+  }
+  StopWatch(const StopWatch&) = delete;
+  StopWatch& operator=(const StopWatch&) = delete;
+
+ private:
+  void Watch() {
+    while (!done_.load()) {
+      // Again every period while the stop stands: a Reset that began just
+      // after one Halt clears it.
+      if (runner_.stop_.requested()) {
+        const std::lock_guard<std::mutex> lock(runner_.slots_mutex_);
+        for (auto& environment : runner_.workers_) {
+          if (environment) environment->Halt();
+        }
+      }
+      std::this_thread::sleep_for(std::chrono::milliseconds(20));
+    }
+  }
+
+  EpisodeBatchRunner& runner_;
+  std::atomic<bool> done_{false};
+  std::thread thread_;
+};
+
+void EpisodeBatchRunner::Drop(std::unique_ptr<Environment>& environment) {
+  const std::lock_guard<std::mutex> lock(slots_mutex_);
+  if (environment) environment->Deactivate();
+  environment.reset();
+}
+
 bool EpisodeBatchRunner::Ask(OperatorDecision (CellOperator::*question)(const OperatorPrompt&),
                              const OperatorPrompt& prompt, const std::string& without_operator) {
   const std::lock_guard<std::mutex> lock(operator_mutex_);
@@ -58,6 +100,9 @@ void EpisodeBatchRunner::Run(const EpisodeBatch& batch, const std::vector<int>& 
                                .halt_on = info.halt_on_stop ? &stop_ : nullptr};
   std::vector<std::unique_ptr<EpisodeController>> controller_of(workers_.size());
   std::mutex mutex;
+  // On a cell that halts on stop, a stop request also cuts short a wait
+  // inside Reset (a reset reply, a robot coming back), not only a step.
+  StopWatch watch(*this, info.halt_on_stop);
   executor_.ForEach(static_cast<int>(missing.size()), [&](int task, int worker) {
     auto& environment = workers_[static_cast<std::size_t>(worker)];
     auto& controller = controller_of[static_cast<std::size_t>(worker)];
@@ -82,17 +127,21 @@ void EpisodeBatchRunner::Run(const EpisodeBatch& batch, const std::vector<int>& 
       const auto begin = clock_.Monotonic();
       EpisodeOutcome episode;
       try {
-        if (!environment) environment = environments_.Create(worker);
+        if (!environment) {
+          std::unique_ptr<Environment> fresh = environments_.Create(worker);
+          const std::lock_guard<std::mutex> lock(slots_mutex_);
+          environment = std::move(fresh);
+        }
         connected_[static_cast<std::size_t>(worker)] = true;
         episode = RunEpisode(*environment, *controller, seed, options);
       } catch (const EnvironmentUnavailable& error) {
         // A cell that never answered in this run is a setup error; one that
         // answered before is a robot to fix: one more aborted attempt
         // (nothing ran, so nothing is stored), and the operator decides.
-        if (!connected_[static_cast<std::size_t>(worker)]) throw;
-        if (environment) environment->Deactivate();
-        environment.reset();
+        Drop(environment);
+        // Halted in a wait by a stop request: the run stops, nothing lost.
         if (stop_.requested()) return;
+        if (!connected_[static_cast<std::size_t>(worker)]) throw;
         prompt.message = error.what();
         if (!Ask(&CellOperator::EpisodeAborted, prompt,
                  "the robot is not available (" + prompt.message + ") and no operator was given")) {
@@ -125,8 +174,7 @@ void EpisodeBatchRunner::Run(const EpisodeBatch& batch, const std::vector<int>& 
       if (!aborted) return;
       // The robot may be gone or faulted: reconnect (and re-check) before
       // the next attempt.
-      environment->Deactivate();
-      environment.reset();
+      Drop(environment);
       if (stop_.requested()) return;
       prompt.message = episode.message;
       if (!Ask(&CellOperator::EpisodeAborted, prompt,

@@ -63,6 +63,10 @@ class EpisodeBatchRunner {
   const std::string& operator_stop() const { return operator_stop_; }
 
  private:
+  class StopWatch;
+
+  // Deactivates and destroys a worker's environment (under slots_mutex_).
+  void Drop(std::unique_ptr<Environment>& environment);
   // Asks the operator (one call at a time); false when they stop the run.
   bool Ask(OperatorDecision (CellOperator::*question)(const OperatorPrompt&),
            const OperatorPrompt& prompt, const std::string& without_operator);
@@ -73,6 +77,8 @@ class EpisodeBatchRunner {
   const StopRequest& stop_;
   CellOperator* cell_operator_;
   std::vector<std::unique_ptr<Environment>> workers_;
+  // Guards the slots of workers_ against the stop watch, which halts them.
+  std::mutex slots_mutex_;
   // Per worker: whether its cell answered once in this run (then an
   // EnvironmentUnavailable is a robot to fix, not a setup error).
   std::vector<bool> connected_;

@@ -10,6 +10,7 @@
 #include <memory>
 #include <mutex>
 #include <string>
+#include <thread>
 #include <vector>
 
 #include <catch2/catch.hpp>
@@ -64,10 +65,14 @@ class StopDuringEpisode final : public StopRequest {
  public:
   explicit StopDuringEpisode(long after_steps) : after_(after_steps) {}
   void Step() { steps_.fetch_add(1); }
+  void RequestNow() { after_.store(0); }
 
  private:
-  bool DoRequested() const noexcept override { return after_ >= 0 && steps_.load() >= after_; }
-  long after_;
+  bool DoRequested() const noexcept override {
+    const long after = after_.load();
+    return after >= 0 && steps_.load() >= after;
+  }
+  std::atomic<long> after_;
   std::atomic<long> steps_{0};
 };
 
@@ -85,6 +90,10 @@ struct CellScript {
   int configured = 0;
   std::atomic<int> halts{0};
   StopDuringEpisode* stop = nullptr;
+  // A reset of this seed waits for the robot, during which the user asks to
+  // stop; it ends early only when halted (as a DDS reset wait does).
+  std::uint64_t slow_reset_seed = 0;
+  std::atomic<bool> halted_in_reset{false};
 
   bool TakeLoss(std::uint64_t seed) {
     if (!Take(losses, seed)) return false;
@@ -122,8 +131,22 @@ class CellEnvironment final : public Environment {
     const std::lock_guard<std::mutex> lock(script_.mutex);
     ++script_.configured;
   }
-  void DoHalt() noexcept override { script_.halts.fetch_add(1); }
+  void DoHalt() noexcept override {
+    script_.halts.fetch_add(1);
+    halted_.store(true);
+  }
   Observation DoReset(std::uint64_t seed) override {
+    halted_.store(false);
+    if (seed == script_.slow_reset_seed && script_.stop != nullptr) {
+      script_.stop->RequestNow();
+      for (int i = 0; i < 200 && !halted_.load(); ++i) {
+        std::this_thread::sleep_for(std::chrono::milliseconds(10));
+      }
+      if (halted_.load()) {
+        script_.halted_in_reset.store(true);
+        throw EnvironmentUnavailable("robot cell: stopped by Halt while waiting for the reset");
+      }
+    }
     if (script_.TakeRefusal(seed)) {
       throw EnvironmentUnavailable("robot refused the reset: fault: e-stop pressed");
     }
@@ -147,6 +170,7 @@ class CellEnvironment final : public Environment {
   EnvironmentInfo info_;
   bool losing_ = false;
   int steps_ = 0;
+  std::atomic<bool> halted_{false};
 };
 
 class CellFactory final : public EnvironmentFactory {
@@ -398,7 +422,12 @@ TEST_CASE("a stop request halts a running episode on a cell that halts on stop",
     // Halted: the running episode ended as aborted and the robot was told to
     // stop; otherwise it ran to its end and counted.
     CHECK(partial.aborted.size() == (halt_on_stop ? 1u : 0u));
-    CHECK(cell.script.halts.load() == (halt_on_stop ? 1 : 0));
+    // (The stop watch may halt again while the stop stands: at least once.)
+    if (halt_on_stop) {
+      CHECK(cell.script.halts.load() >= 1);
+    } else {
+      CHECK(cell.script.halts.load() == 0);
+    }
     if (halt_on_stop) {
       CHECK(partial.aborted[0].message.find("halted") != std::string::npos);
     }
@@ -408,6 +437,26 @@ TEST_CASE("a stop request halts a running episode on a cell that halts on stop",
     CHECK(again.Resume("cell-run", &person).ending == RunEnding::kFinished);
     RequireSameOutcomes(store.LoadHistory("cell-run"), expected);
   }
+}
+
+TEST_CASE("a stop request during a reset's wait halts it at once on a cell that halts on stop",
+          "[application][optimize][aborted]") {
+  const RunHistory expected = UninterruptedHistory();
+  InMemoryTrialStore store;
+  Cell cell(store, 1, /*halt_on_stop=*/true);
+  cell.script.slow_reset_seed = TrainingEpisodeSeed(kRunSeed, 2, 1);
+  ScriptedOperator person;
+  const OptimizeSummary stopped = cell.Run(SmallRequest(), &person);
+  CHECK(stopped.ending == RunEnding::kInterrupted);
+  CHECK(stopped.message == "interrupted by a stop request");
+  CHECK(cell.script.halted_in_reset.load());
+  // Nothing ran, so nothing was stored of that episode, and nobody was asked.
+  const RunHistory partial = store.LoadHistory("cell-run");
+  CHECK(partial.aborted.empty());
+  CHECK(person.aborts.empty());
+  Cell again(store);
+  CHECK(again.Resume("cell-run", &person).ending == RunEnding::kFinished);
+  RequireSameOutcomes(store.LoadHistory("cell-run"), expected);
 }
 
 TEST_CASE("a cell whose scene a person resets asks before every episode",
