@@ -25,7 +25,7 @@ EpisodeBatchRunner::EpisodeBatchRunner(const EnvironmentFactory& environments,
       stop_(stop),
       cell_operator_(cell_operator),
       workers_(static_cast<std::size_t>(executor.num_workers())),
-      connected_(workers_.size(), false) {}
+      connected_(workers_.size(), 0) {}
 
 EpisodeBatchRunner::~EpisodeBatchRunner() {
   for (auto& environment : workers_) {
@@ -132,7 +132,7 @@ void EpisodeBatchRunner::Run(const EpisodeBatch& batch, const std::vector<int>& 
           const std::lock_guard<std::mutex> lock(slots_mutex_);
           environment = std::move(fresh);
         }
-        connected_[static_cast<std::size_t>(worker)] = true;
+        connected_[static_cast<std::size_t>(worker)] = 1;
         episode = RunEpisode(*environment, *controller, seed, options);
       } catch (const EnvironmentUnavailable& error) {
         // A cell that never answered in this run is a setup error; one that
@@ -141,7 +141,7 @@ void EpisodeBatchRunner::Run(const EpisodeBatch& batch, const std::vector<int>& 
         Drop(environment);
         // Halted in a wait by a stop request: the run stops, nothing lost.
         if (stop_.requested()) return;
-        if (!connected_[static_cast<std::size_t>(worker)]) throw;
+        if (connected_[static_cast<std::size_t>(worker)] == 0) throw;
         prompt.message = error.what();
         if (!Ask(&CellOperator::EpisodeAborted, prompt,
                  "the robot is not available (" + prompt.message + ") and no operator was given")) {

@@ -81,7 +81,7 @@ class EpisodeBatchRunner {
   std::mutex slots_mutex_;
   // Per worker: whether its cell answered once in this run (then an
   // EnvironmentUnavailable is a robot to fix, not a setup error).
-  std::vector<bool> connected_;
+  std::vector<char> connected_;  // not vector<bool>: workers write their own entries concurrently
   std::mutex operator_mutex_;
   std::atomic<bool> operator_stopped_{false};
   std::string operator_stop_;  // written under operator_mutex_
