@@ -520,7 +520,8 @@ TEST_CASE("a participant on a loopback domain writes and takes a sample, and its
   CHECK_NOTHROW(dds::Participant(52, "file://" + file.string()));
   std::filesystem::remove(file);
   CHECK_THROWS_WITH(dds::Participant(53, "file:///nonexistent/cyclone.xml"),
-                    Catch::Contains("cannot create the DDS domain"));
+                    Catch::Contains("cannot create the DDS domain") &&
+                        Catch::Contains("its reason is the line it logged just above"));
   CHECK_THROWS_WITH(dds::Participant(41, "<CycloneDDS><Domain><Nonsense/></Domain></CycloneDDS>"),
                     Catch::Contains("cannot create the DDS domain"));
 }

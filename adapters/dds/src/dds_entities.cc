@@ -169,8 +169,12 @@ Participant::Participant(int domain_id, const std::string& config) : domain_id_(
           dds_create_domain(static_cast<dds_domainid_t>(domain_id), config.c_str());
       if (domain < 0) {
         Domains().erase(domain_id);
-        Check(domain, "cannot create the DDS domain with the given Cyclone configuration",
-              DomainText(domain_id) + ", configuration '" + config + "'");
+        // Cyclone says why (an unknown element, a file it cannot read, an
+        // interface that does not exist) only on its own log, not in the code.
+        throw DdsError("cannot create the DDS domain with the given Cyclone configuration (" +
+                       DomainText(domain_id) + ", configuration '" + config +
+                       "'): Cyclone refused it (" + dds_strretcode(domain) +
+                       "); its reason is the line it logged just above");
       }
       shared.domain = Entity(domain);
       shared.config = config;
