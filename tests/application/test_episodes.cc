@@ -127,6 +127,25 @@ TEST_CASE("EvaluatePolicy rejects a policy that is not three-dimensional", "[app
   CHECK_THROWS_AS(EvaluatePolicy(policy, factory, EpisodeSeeds(1, 2), serial), InvalidArgument);
 }
 
+TEST_CASE("Summarise leaves aborted episodes out of every count but their own",
+          "[application][episodes]") {
+  std::vector<EpisodeOutcome> outcomes(6);
+  for (int i = 0; i < 6; ++i) {
+    outcomes[i].reason = i < 3 ? EpisodeStatus::kSuccess
+                               : (i == 3 ? EpisodeStatus::kHorizon : EpisodeStatus::kAborted);
+    outcomes[i].steps = i < 4 ? 100 : 7;
+  }
+  const EvaluationSummary summary = Summarise(outcomes);
+  CHECK(summary.episodes == 4);
+  CHECK(summary.successes == 3);
+  CHECK(summary.success_rate == 0.75);
+  CHECK(summary.mean_steps == 100.0);
+  CHECK(summary.aborted == 2);
+  CHECK(summary.reasons.at("aborted") == 2);
+  CHECK(summary.outcomes.size() == 6u);
+  CHECK(summary.Report().find("(2 aborted, not counted)") != std::string::npos);
+}
+
 TEST_CASE("Summarise counts reasons and the Wilson interval", "[application][episodes]") {
   std::vector<EpisodeOutcome> outcomes(10);
   for (int i = 0; i < 10; ++i) {

@@ -137,7 +137,9 @@ TEST_CASE("a report reads base, incumbent, curve and the first 80 % from the his
                          Evaluation(2, 2, 30, 41),   // 82 %: first ≥ 80 %
                          Evaluation(3, 4, 50, 45)};  // 90 %
 
+  history.aborted.resize(2);  // two aborted attempts, kept apart
   const RunReport report = MakeRunReport(history, false);
+  CHECK(report.aborted_episodes == 2);
   CHECK(report.name == "drawer-1");
   CHECK(report.kind == "bopt");
   CHECK(report.task == "drawer");
