@@ -2,6 +2,7 @@
 add_library(boptgmm_application
   src/ports.cc
   src/run_ports.cc
+  src/sensing_ports.cc
   src/optimize_settings.cc
   src/optimize_run.cc
   src/run_replay.cc

@@ -20,6 +20,10 @@ build_dir=${BUILD_DIR:-$repo/build}
 #                             mujoco's CMake config requires (qhull headers, OpenGL)
 #   adapters/sqlite           libsqlite3-dev
 #   adapters/dds              cyclonedds-dev, cyclonedds-tools (idlc generates the types)
+#   adapters/vision           libapriltag-dev; only the OpenCV modules used (core,
+#                             imgproc, imgcodecs, videoio, calib3d), not libopencv-dev
+#   adapters/mujoco rendering libegl-dev, and Mesa's EGL and software renderer for
+#                             headless frames: libegl1 libegl-mesa0 libgl1-mesa-dri
 #   tests                     catch2
 packages=(
   build-essential cmake
@@ -29,6 +33,10 @@ packages=(
   libmujoco-dev libqhull-dev libgl-dev
   libsqlite3-dev
   cyclonedds-dev cyclonedds-tools
+  libapriltag-dev
+  libopencv-core-dev libopencv-imgproc-dev libopencv-imgcodecs-dev libopencv-videoio-dev
+  libopencv-calib3d-dev
+  libegl-dev libegl1 libegl-mesa0 libgl1-mesa-dri
   catch2
 )
 

@@ -96,6 +96,10 @@ struct MujocoEnvironmentConfig {
   /// The MJCF file to load; empty means task.model_file in the model
   /// directory shipped with the adapter.
   std::string model_path;
+  /// End the episode with kSuccess once the progress joint reaches the
+  /// threshold. False lets it run on to the horizon (or until the runner
+  /// stops it), as on a real cell where a success sensor decides.
+  bool end_on_success = true;
 };
 
 /// The directory of the shipped models (compiled in).

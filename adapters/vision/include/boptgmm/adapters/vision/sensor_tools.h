@@ -1,0 +1,119 @@
+#pragma once
+/// @file
+/// Tools for a lab setting up a camera: a monitor that shows, frame by
+/// frame, what the AprilTag sensor sees (`bopt-gmm sense`), annotated frames
+/// for a person to look at, and camera calibration from chessboard images
+/// (`bopt-gmm calibrate-camera`). OpenCV and AprilTag stay private.
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <Eigen/Core>
+
+#include "boptgmm/adapters/vision/apriltag_sensor.h"
+#include "boptgmm/application/ports/camera.h"
+#include "boptgmm/application/ports/success_sensor.h"
+
+namespace boptgmm {
+
+/// One detected tag of one frame.
+struct TagSighting {
+  int id = 0;
+  /// Corners in pixels (distorted image), apriltag's order: counter-clockwise
+  /// from the bottom left of the tag as printed.
+  std::array<Eigen::Vector2d, 4> corners{};
+  double decision_margin = 0.0;
+  int hamming = 0;
+  /// Whether a pose was estimated (only for the configured tags), the pose
+  /// of the tag in the camera frame (m), and its corner reprojection error
+  /// (pixels).
+  bool has_pose = false;
+  Eigen::Matrix3d R_camera_tag = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d p_camera_tag = Eigen::Vector3d::Zero();
+  double reprojection_error = 0.0;
+};
+
+/// What the sensor made of one frame.
+struct FrameReport {
+  std::int64_t sequence = 0;
+  double time = 0.0;
+  /// kNone when both tags gave a plausible relative pose.
+  SensingProblem problem = SensingProblem::kNoFrame;
+  /// The moving tag's coordinate in the static tag's frame: its position
+  /// along the axis (m) or its rotation about it (rad) from the static tag's
+  /// orientation. Differences of it are progress.
+  double coordinate = 0.0;
+  /// The relative pose itself (valid when problem == kNone).
+  Eigen::Matrix3d R_static_moving = Eigen::Matrix3d::Identity();
+  Eigen::Vector3d p_static_moving = Eigen::Vector3d::Zero();
+  /// Every tag36h11 detection above the decision margin.
+  std::vector<TagSighting> tags;
+  /// Wall time of detection and pose estimation (ms).
+  double detection_ms = 0.0;
+};
+
+/// Reads frames from config.camera, measures each, and can save the last one
+/// annotated. Not copyable or movable.
+class SensorMonitor {
+ public:
+  /// @throws InvalidArgument for an invalid config; SensorUnavailable when
+  ///         the camera cannot be opened.
+  explicit SensorMonitor(const AprilTagSensorConfig& config);
+  ~SensorMonitor();
+  SensorMonitor(const SensorMonitor&) = delete;
+  SensorMonitor& operator=(const SensorMonitor&) = delete;
+  SensorMonitor(SensorMonitor&&) = delete;
+  SensorMonitor& operator=(SensorMonitor&&) = delete;
+
+  /// Reads and measures the next frame; false at the end of a recording.
+  /// @throws SensorUnavailable when the camera fails.
+  bool Next(FrameReport* report);
+
+  /// Writes the last frame (PNG or JPEG by the extension) in colour with
+  /// every tag's outline and id, the configured tags' axes, and a caption
+  /// with the coordinate, the progress from `reference` and the problem.
+  /// @throws SensorConfigError when the file cannot be written; InvalidArgument
+  ///         before the first frame.
+  void SaveAnnotated(const std::string& path, double reference) const;
+
+  std::string DescribeSource() const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
+
+/// The chessboard a calibration looks for.
+struct ChessboardOptions {
+  /// Inner corners per row and per column (≥ 2 each).
+  int inner_columns = 9;
+  int inner_rows = 6;
+  /// Edge of one square (m).
+  double square_size = 0.025;
+
+  bool IsValid(std::string* error) const;
+};
+
+/// What CalibrateCamera found.
+struct CalibrationResult {
+  CameraIntrinsics intrinsics;
+  /// RMS reprojection error over all corners (pixels).
+  double rms_reprojection_error = 0.0;
+  int images_used = 0;
+  /// Images without a chessboard found, by file name.
+  std::vector<std::string> rejected;
+  /// A few lines for a person: fx fy cx cy, distortion, RMS, images.
+  std::string Report() const;
+};
+
+/// Calibrates intrinsics and distortion (k1 k2 p1 p2 k3) from every image
+/// in `folder` (sorted by name) showing the chessboard.
+/// @throws InvalidArgument for invalid options; SensorConfigError when the
+///         folder cannot be read, the images differ in size, or fewer than 5
+///         show the board.
+CalibrationResult CalibrateCamera(const std::string& folder, const ChessboardOptions& options);
+
+}  // namespace boptgmm
