@@ -40,6 +40,12 @@ target_link_libraries(bopt-gmm PRIVATE boptgmm::adapter_report boptgmm::adapter_
 target_sources(bopt-gmm PRIVATE src/robot_options.cc)
 target_link_libraries(bopt-gmm PRIVATE boptgmm::adapter_dds)
 
+# Success sensing: --sensor of optimize, resume and evaluate, and the camera
+# tools sense and calibrate-camera (the vision adapter; rendered scenes from
+# the MuJoCo adapter).
+target_sources(bopt-gmm PRIVATE src/sensor_options.cc src/sensing_commands.cc)
+target_link_libraries(bopt-gmm PRIVATE boptgmm::adapter_vision)
+
 # The simulated robot: one MuJoCo task served over the DDS robot protocol.
 add_executable(bopt-gmm-simbot src/simbot_main.cc)
 target_link_libraries(bopt-gmm-simbot PRIVATE

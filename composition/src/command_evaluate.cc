@@ -1,5 +1,7 @@
 // bopt-gmm evaluate: a policy's success rate on a simulated task.
 
+#include <algorithm>
+#include <cmath>
 #include <iostream>
 #include <optional>
 #include <string>
@@ -13,6 +15,7 @@
 #include "cli.h"
 #include "optimize_commands.h"
 #include "robot_options.h"
+#include "sensor_options.h"
 #include "boptgmm/infrastructure/thread_pool_executor.h"
 #include "simulation_commands.h"
 
@@ -53,7 +56,56 @@ po::options_description Options() {
       ("format", po::value<std::string>()->value_name("FMT")->default_value("text"),
        "text or json");
   AddRobotOptions(options, /*with_operator=*/false);
+  AddSensorOptions(options);
   return options;
+}
+
+// How a success sensor's verdicts compare with the simulator's own joint,
+// over the episodes it judged (rehearsing a real run on the simulation).
+struct SensorAgreement {
+  int judged = 0;
+  int agree = 0;
+  // Sensor verdict success, joint below the threshold, and vice versa.
+  int false_successes = 0;
+  int missed_successes = 0;
+  // measured − joint progress (m or rad), per judged episode.
+  std::vector<double> errors;
+};
+
+SensorAgreement CompareWithJoint(const EvaluationSummary& summary, double joint_threshold) {
+  SensorAgreement agreement;
+  for (const EpisodeOutcome& outcome : summary.outcomes) {
+    if (outcome.reason == EpisodeStatus::kAborted || outcome.reason == EpisodeStatus::kSimulationError ||
+        !std::isfinite(outcome.measured_progress)) {
+      continue;
+    }
+    ++agreement.judged;
+    const bool joint_success = outcome.final_progress >= joint_threshold;
+    if (joint_success == outcome.success()) {
+      ++agreement.agree;
+    } else if (outcome.success()) {
+      ++agreement.false_successes;
+    } else {
+      ++agreement.missed_successes;
+    }
+    agreement.errors.push_back(outcome.measured_progress - outcome.final_progress);
+  }
+  return agreement;
+}
+
+double AbsQuantile(std::vector<double> values, double q) {
+  if (values.empty()) return std::nan("");
+  for (double& v : values) v = std::abs(v);
+  std::sort(values.begin(), values.end());
+  const auto index = static_cast<std::size_t>(std::ceil(q * static_cast<double>(values.size())) - 1);
+  return values[std::min(index, values.size() - 1)];
+}
+
+double Median(std::vector<double> values) {
+  if (values.empty()) return std::nan("");
+  std::sort(values.begin(), values.end());
+  const std::size_t n = values.size();
+  return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
 }  // namespace
@@ -70,6 +122,7 @@ int RunEvaluate(int argc, char** argv) {
       throw UsageError("--threads " + error);
     }
     const RobotChoice robot = ReadRobotOptions(in);
+    const SensorChoice sensor = ReadSensorOptions(in);
     if (robot.Cells() > 0) threads = robot.Cells();  // one worker per robot cell
     const std::uint64_t seed = ParseSeed(Get<std::string>(in, "seed"), "--seed");
     const bool json = IsJsonFormat(Get<std::string>(in, "format"));
@@ -117,11 +170,17 @@ int RunEvaluate(int argc, char** argv) {
                                   : MakeJsonPolicyStore({.path = Get<std::string>(in, "policy")})
                                         ->Load()
                                         .gmm);
-    const auto factory = MakeEnvironmentFactory(robot, config);
+    // With a sensor the simulation runs past its joint's threshold: the
+    // sensor decides, as on a real cell.
+    MujocoEnvironmentConfig episodes_config = config;
+    episodes_config.end_on_success = !sensor.enabled();
+    const auto factory = MakeEnvironmentFactory(robot, episodes_config);
+    const auto sensors = MakeSensorFactory(sensor, config);
     ThreadPoolExecutor executor(threads);
 
-    const EvaluationSummary summary = EvaluatePolicy(
-        policy, *factory, EpisodeSeeds(seed, episodes), executor, {.record_trajectory = record});
+    const EvaluationSummary summary =
+        EvaluatePolicy(policy, *factory, EpisodeSeeds(seed, episodes), executor,
+                       {.record_trajectory = record}, sensors.get());
     if (record) WriteTrajectoryCsv(Get<std::string>(in, "trajectories"), summary.outcomes);
     if (summary.simulation_errors > 0) {
       log.Warning(std::to_string(summary.simulation_errors) +
@@ -134,6 +193,10 @@ int RunEvaluate(int argc, char** argv) {
                   }());
     }
 
+    // The sensor's verdicts against the environment's own joint: the
+    // simulation's (or a simulated robot's) ground truth.
+    const SensorAgreement agreement = CompareWithJoint(summary, config.task.success_threshold);
+    const std::string unit = sensors ? sensors->info().progress_unit : "";
     if (json) {
       JsonOut out;
       out.BeginObject()
@@ -146,10 +209,37 @@ int RunEvaluate(int argc, char** argv) {
           .Key("mean_steps").Number(summary.mean_steps)
           .Key("reasons").BeginObject();
       for (const auto& [name, n] : summary.reasons) out.Key(name).Integer(n);
-      out.EndObject().EndObject();
+      out.EndObject();
+      if (sensors) {
+        out.Key("sensor").BeginObject()
+            .Key("name").String(sensors->info().name)
+            .Key("unit").String(unit)
+            .Key("aborted").Integer(summary.aborted)
+            .Key("judged").Integer(agreement.judged)
+            .Key("agree_with_joint").Integer(agreement.agree)
+            .Key("false_successes").Integer(agreement.false_successes)
+            .Key("missed_successes").Integer(agreement.missed_successes)
+            .Key("error_median").Number(Median(agreement.errors))
+            .Key("abs_error_p95").Number(AbsQuantile(agreement.errors, 0.95))
+            .Key("abs_error_max").Number(AbsQuantile(agreement.errors, 1.0))
+            .EndObject();
+      }
+      out.EndObject();
       std::cout << out.str() << "\n";
     } else {
       std::cout << config.task.name << ": " << summary.Report() << "\n";
+      if (sensors) {
+        std::cout << "sensor " << sensors->info().name << ": judged " << agreement.judged
+                  << " episodes (" << summary.aborted << " aborted attempts); the verdict agrees "
+                  << "with the simulator's joint on " << agreement.agree << " ("
+                  << Format(agreement.judged > 0 ? 100.0 * agreement.agree / agreement.judged : 0.0)
+                  << " %), false successes " << agreement.false_successes << ", missed "
+                  << agreement.missed_successes << "\n"
+                  << "  progress error (measured - joint): median " << Format(Median(agreement.errors))
+                  << " " << unit << ", 95 % within " << Format(AbsQuantile(agreement.errors, 0.95))
+                  << " " << unit << ", max " << Format(AbsQuantile(agreement.errors, 1.0)) << " "
+                  << unit << "\n";
+      }
     }
     return kExitSuccess;
   });

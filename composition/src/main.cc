@@ -7,6 +7,7 @@
 #include "cli.h"
 #include "commands.h"
 #include "optimize_commands.h"
+#include "sensing_commands.h"
 #include "simulation_commands.h"
 
 namespace {
@@ -27,6 +28,10 @@ constexpr Command kCommands[] = {
     {"export", boptgmm::cli::RunExport, "write a stored run's incumbent policy as policy JSON"},
     {"evaluate", boptgmm::cli::RunEvaluate, "success rate of a policy on a simulated task"},
     {"demos", boptgmm::cli::RunDemos, "record scripted demonstrations of a simulated task (CSV)"},
+    {"sense", boptgmm::cli::RunSense,
+     "what the AprilTag success sensor sees, frame by frame (setting up a camera)"},
+    {"calibrate-camera", boptgmm::cli::RunCalibrateCamera,
+     "camera intrinsics from chessboard images, as OpenCV's calibration YAML"},
     {"graph", boptgmm::cli::RunGraph, "print the optimize command's component graph (DOT)"},
     {"quickstart", boptgmm::cli::RunQuickstart,
      "synthetic demos, fit a policy, roll it out (no simulator; a second)"},
@@ -40,7 +45,7 @@ void PrintUsage(std::ostream& out) {
          "Learns robot skills as Gaussian mixture models over [s, ds/dt] (fit by EM,\n"
          "executed by Gaussian mixture regression).\n\ncommands:\n";
   for (const Command& c : kCommands) {
-    out << "  " << c.name << std::string(12 - std::strlen(c.name), ' ') << c.summary << "\n";
+    out << "  " << c.name << std::string(18 - std::strlen(c.name), ' ') << c.summary << "\n";
   }
   out << "\n'bopt-gmm <command> --help' lists a command's options; "
          "'bopt-gmm --version' prints the version.\n";

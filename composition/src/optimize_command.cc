@@ -98,6 +98,10 @@ struct Wiring {
   std::unique_ptr<TrialStore> store;
   MujocoEnvironmentConfig environment_config;
   std::unique_ptr<EnvironmentFactory> environments;
+  // The simulation on its own joint, for recording demonstrations when the
+  // episodes' one runs past its threshold for a sensor (else null).
+  std::unique_ptr<EnvironmentFactory> demo_environments;
+  std::unique_ptr<SuccessSensorFactory> sensors;
   std::unique_ptr<ThreadPoolExecutor> executor;
   std::unique_ptr<ConsoleProgress> progress;
   std::unique_ptr<TerminalOperator> cell_operator;
@@ -144,15 +148,34 @@ void AddComponents(ComponentGraph& graph, Wiring& w, Plan& plan) {
             [&] {
               w.environment_config.task = DefaultTaskParameters(plan.task);
               w.environment_config.model_path = plan.model_path;
-              w.environments = MakeEnvironmentFactory(plan.robot, w.environment_config);
+              // With a sensor the simulation runs past its joint's threshold:
+              // the sensor decides, as on a real cell. Demonstrations are
+              // still recorded on the joint, so the base policy is the same.
+              MujocoEnvironmentConfig episodes = w.environment_config;
+              episodes.end_on_success = !plan.sensor.enabled();
+              w.environments = MakeEnvironmentFactory(plan.robot, episodes);
+              if (plan.sensor.enabled() && plan.robot.kind == RobotChoice::Kind::kMujoco) {
+                w.demo_environments = MakeEnvironmentFactory(plan.robot, w.environment_config);
+              }
             },
-            [&] { w.environments.reset(); });
+            [&] {
+              w.demo_environments.reset();
+              w.environments.reset();
+            });
+  const std::string sensor = SensorComponent(plan.sensor);
+  if (!sensor.empty()) {
+    graph.Add(sensor, {"logger", environment},
+              [&] { w.sensors = MakeSensorFactory(plan.sensor, w.environment_config); },
+              [&] { w.sensors.reset(); });
+  }
   graph.Add("thread-pool", {}, [&] { w.executor = std::make_unique<ThreadPoolExecutor>(plan.threads); },
             [&] { w.executor.reset(); });
   graph.Add("base-policy", {"logger", environment},
             [&] {
               if (plan.NeedsDemonstrations() || !plan.resume) {
-                w.base = MakeBasePolicy(plan, w.environment_config, *w.environments, *w.log);
+                w.base = MakeBasePolicy(plan, w.environment_config,
+                                        w.demo_environments ? *w.demo_environments : *w.environments,
+                                        *w.log);
               }
             },
             [&] { w.base = {}; });
@@ -168,12 +191,15 @@ void AddComponents(ComponentGraph& graph, Wiring& w, Plan& plan) {
                   std::cin, std::cerr, TerminalOperatorOptions{.on_fault = plan.robot.on_fault});
             },
             [&] { w.cell_operator.reset(); });
-  graph.Add("optimize", {"trial-store:sqlite", environment, "thread-pool", "clock",
-                         "signal-handler", "progress", "base-policy", "cell-operator:terminal"},
+  std::vector<std::string> optimize_needs = {"trial-store:sqlite", environment, "thread-pool",
+                                             "clock", "signal-handler", "progress", "base-policy",
+                                             "cell-operator:terminal"};
+  if (!sensor.empty()) optimize_needs.push_back(sensor);
+  graph.Add("optimize", optimize_needs,
             [&] {
               w.use_case = std::make_unique<OptimizeRun>(
                   OptimizePorts{*w.store, *w.environments, *w.executor, *w.clock, *w.signals,
-                                *w.progress, w.cell_operator.get()});
+                                *w.progress, w.cell_operator.get(), w.sensors.get()});
             },
             [&] { w.use_case.reset(); });
 }

@@ -83,6 +83,7 @@ void AddRunOptions(po::options_description& options) {
       ("format", po::value<std::string>()->value_name("FMT")->default_value("text"),
        "final summary as text or json");
   AddRobotOptions(options);
+  AddSensorOptions(options);
 }
 
 po::options_description OptimizeOptions() {
@@ -136,6 +137,7 @@ void ReadRunOptions(const Invocation& in, Plan* plan) {
                                             : SqliteTrialStoreOptions::Synchronous::kNormal;
   plan->json = IsJsonFormat(Get<std::string>(in, "format"));
   plan->robot = ReadRobotOptions(in);
+  plan->sensor = ReadSensorOptions(in);
   // One worker per robot cell: a cell runs one episode at a time.
   if (plan->robot.Cells() > 0) plan->threads = plan->robot.Cells();
   plan->command_line = in.command_line;

@@ -18,6 +18,7 @@
 #include "boptgmm/infrastructure/log.h"
 #include "cli.h"
 #include "robot_options.h"
+#include "sensor_options.h"
 
 namespace boptgmm::cli {
 
@@ -26,8 +27,9 @@ namespace boptgmm::cli {
 po::options_description OptimizeOptions();
 /// The flags of `resume`: --run and the run options.
 po::options_description ResumeOptions();
-/// --db, --threads, --synchronous, --format and the robot options
-/// (robot_options.h), shared by optimize and resume.
+/// --db, --threads, --synchronous, --format, the robot options
+/// (robot_options.h) and the sensor options (sensor_options.h), shared by
+/// optimize and resume.
 void AddRunOptions(po::options_description& options);
 
 /// The calibrated demonstration seed of each task (docs/tasks.md).
@@ -43,6 +45,8 @@ struct Plan {
   int threads = 0;
   // Where episodes run; a run option like threads, never stored.
   RobotChoice robot;
+  // Who judges success (--sensor); a run option too, never stored.
+  SensorChoice sensor;
   bool json = false;
   bool resume = false;
   std::string run;

@@ -114,6 +114,10 @@ po::options_description Options() {
        "real-time mode: zero velocity once the newest command is older than S seconds")
       ("dds-config", po::value<std::string>()->value_name("CFG")->default_value(""),
        "Cyclone DDS configuration: a URI (file:///...) or XML text; empty: CYCLONEDDS_URI")
+      ("run-past-success", po::bool_switch()->default_value(false),
+       "do not end an episode when the task's joint reaches its threshold: run on until the "
+       "optimiser stops it, as a real cell whose success an external sensor judges "
+       "(bopt-gmm --sensor apriltag-sim)")
       ("model", po::value<std::string>()->value_name("FILE"),
        "MJCF model file (default: the task's shipped model)")
       ("fault", po::value<std::vector<std::string>>()->value_name("SPEC")->composing(),
@@ -191,6 +195,7 @@ int Run(int argc, char** argv) {
     throw UsageError(std::string("--task: ") + e.what());
   }
   if (values.count("model") != 0) simulation.model_path = values["model"].as<std::string>();
+  simulation.end_on_success = !values["run-past-success"].as<bool>();
   const auto factory = boptgmm::MakeMujocoEnvironmentFactory(simulation);
   const auto environment = factory->Create();
 

@@ -9,7 +9,7 @@ namespace {
 
 const std::vector<std::string> kVendorHeaders = {
     R"(^mujoco/)", R"(^mujoco\.h$)", R"(^sqlite3\.h$)", R"(^dds/)", R"(^opencv2/)",
-    R"(^apriltag)", R"(^boost/program_options)", R"(^boost/graph/)", R"(^nlohmann/)"};
+    R"(^apriltag)", R"(^EGL/)", R"(^GL/)", R"(^boost/program_options)", R"(^boost/graph/)", R"(^nlohmann/)"};
 
 const std::vector<std::string> kIoHeaders = {
     R"(^fstream$)", R"(^iostream$)", R"(^istream$)", R"(^ostream$)", R"(^cstdio$)",

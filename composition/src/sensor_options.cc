@@ -1,0 +1,99 @@
+#include "sensor_options.h"
+
+#include <cmath>
+#include <string>
+
+#include "boptgmm/adapters/mujoco/scene_camera.h"
+
+namespace boptgmm::cli {
+
+void AddSensorOptions(po::options_description& options) {
+  options.add_options()
+      ("sensor", po::value<std::string>()->value_name("S")->default_value("none"),
+       "who decides success: none (the environment's own progress joint), apriltag (a camera "
+       "and two AprilTags, configured by --sensor-config; docs/sensing.md) or apriltag-sim "
+       "(the same sensor on frames rendered from the simulated scene, to rehearse a real run)")
+      ("sensor-config", po::value<std::string>()->value_name("FILE"),
+       "sensor configuration JSON (camera, calibration, tags, axis, threshold); required with "
+       "--sensor apriltag, optional with apriltag-sim (its tags must match the rendered scene's)")
+      ("sensor-pixel-noise", po::value<double>()->value_name("G")->default_value(2.0, "2"),
+       "with --sensor apriltag-sim: standard deviation of the rendered frames' pixel noise "
+       "(grey levels, 0-50)");
+}
+
+SensorChoice ReadSensorOptions(const Invocation& in) {
+  SensorChoice sensor;
+  const std::string kind = Get<std::string>(in, "sensor");
+  if (kind == "none") {
+    sensor.kind = SensorChoice::Kind::kNone;
+  } else if (kind == "apriltag") {
+    sensor.kind = SensorChoice::Kind::kAprilTag;
+  } else if (kind == "apriltag-sim") {
+    sensor.kind = SensorChoice::Kind::kAprilTagSim;
+  } else {
+    throw UsageError("--sensor must be none, apriltag or apriltag-sim, got '" + kind + "'");
+  }
+  if (in.values.count("sensor-config")) sensor.config_path = Get<std::string>(in, "sensor-config");
+  if (!sensor.enabled() && !sensor.config_path.empty()) {
+    throw UsageError("--sensor-config needs --sensor apriltag or apriltag-sim");
+  }
+  if (sensor.kind == SensorChoice::Kind::kAprilTag && sensor.config_path.empty()) {
+    throw UsageError("--sensor apriltag needs --sensor-config FILE (camera, calibration and tags; "
+                     "docs/sensing.md)");
+  }
+  sensor.pixel_noise = Get<double>(in, "sensor-pixel-noise");
+  if (!std::isfinite(sensor.pixel_noise) || sensor.pixel_noise < 0.0 || sensor.pixel_noise > 50.0) {
+    throw UsageError("--sensor-pixel-noise must be in [0, 50] grey levels, got " +
+                     FormatExact(sensor.pixel_noise));
+  }
+  return sensor;
+}
+
+std::string SensorComponent(const SensorChoice& sensor) {
+  switch (sensor.kind) {
+    case SensorChoice::Kind::kNone: return "";
+    case SensorChoice::Kind::kAprilTag: return "sensor:apriltag";
+    case SensorChoice::Kind::kAprilTagSim: return "sensor:apriltag-sim";
+  }
+  return "";
+}
+
+AprilTagSensorConfig SensorConfigFor(const SensorChoice& sensor, const MujocoEnvironmentConfig& task) {
+  if (sensor.kind == SensorChoice::Kind::kAprilTag) return LoadSensorConfig(sensor.config_path);
+  AprilTagSensorConfig config;
+  if (!sensor.config_path.empty()) {
+    config = LoadSensorConfig(sensor.config_path);
+  } else {
+    const SceneTagLayout layout = DefaultSceneTagLayout(task.task.name);
+    config.static_tag = {.id = layout.static_tag_id, .size = layout.static_tag_size};
+    config.moving_tag = {.id = layout.moving_tag_id, .size = layout.moving_tag_size};
+    config.measure = layout.rotation ? ProgressMeasure::kRotation : ProgressMeasure::kDisplacement;
+    config.axis = layout.axis_in_static_tag;
+    config.success_threshold = task.task.success_threshold;
+    // A rendered frame costs a render and a detection: sample at 10 Hz of
+    // the 30 Hz control loop, and take the median of three frames.
+    config.window = 3;
+    config.sample_every_steps = 3;
+  }
+  config.camera = {};
+  return config;
+}
+
+std::unique_ptr<SuccessSensorFactory> MakeSensorFactory(const SensorChoice& sensor,
+                                                        const MujocoEnvironmentConfig& task) {
+  if (!sensor.enabled()) return nullptr;
+  AprilTagSensorConfig config = SensorConfigFor(sensor, task);
+  if (sensor.kind == SensorChoice::Kind::kAprilTag) return MakeAprilTagSensorFactory(config);
+  MujocoSceneCameraConfig camera;
+  camera.environment = task;
+  camera.pixel_noise = sensor.pixel_noise;
+  // The scene shows its own tags: a config naming others fails visibly
+  // (the sensor sees no tag it knows), which is what a rehearsal is for.
+  const SceneTagLayout layout = DefaultSceneTagLayout(task.task.name);
+  camera.static_tag_image = Tag36h11Image(layout.static_tag_id);
+  camera.moving_tag_image = Tag36h11Image(layout.moving_tag_id);
+  return MakeAprilTagSceneSensorFactory(
+      config, [camera] { return MakeMujocoSceneCamera(camera); });
+}
+
+}  // namespace boptgmm::cli
