@@ -18,13 +18,16 @@ std::string EpisodeName(const EpisodeBatch& batch, int index) {
 
 EpisodeBatchRunner::EpisodeBatchRunner(const EnvironmentFactory& environments,
                                        ParallelExecutor& executor, const Clock& clock,
-                                       const StopRequest& stop, CellOperator* cell_operator)
+                                       const StopRequest& stop, CellOperator* cell_operator,
+                                       const SuccessSensorFactory* sensors)
     : environments_(environments),
       executor_(executor),
       clock_(clock),
       stop_(stop),
       cell_operator_(cell_operator),
+      sensors_(sensors),
       workers_(static_cast<std::size_t>(executor.num_workers())),
+      worker_sensors_(workers_.size()),
       connected_(workers_.size(), 0) {}
 
 EpisodeBatchRunner::~EpisodeBatchRunner() {
@@ -67,8 +70,10 @@ class EpisodeBatchRunner::StopWatch {
   std::thread thread_;
 };
 
-void EpisodeBatchRunner::Drop(std::unique_ptr<Environment>& environment) {
+void EpisodeBatchRunner::Drop(int worker) {
+  worker_sensors_[static_cast<std::size_t>(worker)].reset();
   const std::lock_guard<std::mutex> lock(slots_mutex_);
+  std::unique_ptr<Environment>& environment = workers_[static_cast<std::size_t>(worker)];
   if (environment) environment->Deactivate();
   environment.reset();
 }
@@ -105,6 +110,7 @@ void EpisodeBatchRunner::Run(const EpisodeBatch& batch, const std::vector<int>& 
   StopWatch watch(*this, info.halt_on_stop);
   executor_.ForEach(static_cast<int>(missing.size()), [&](int task, int worker) {
     auto& environment = workers_[static_cast<std::size_t>(worker)];
+    auto& sensor = worker_sensors_[static_cast<std::size_t>(worker)];
     auto& controller = controller_of[static_cast<std::size_t>(worker)];
     const int index = missing[static_cast<std::size_t>(task)];
     const std::uint64_t seed = batch.seeds[static_cast<std::size_t>(index)];
@@ -126,27 +132,35 @@ void EpisodeBatchRunner::Run(const EpisodeBatch& batch, const std::vector<int>& 
       }
       const auto begin = clock_.Monotonic();
       EpisodeOutcome episode;
+      // A cell that never answered in this run is a setup error (rethrown);
+      // one that answered before is a device to fix: one more aborted
+      // attempt (nothing is stored), and the operator decides. False when
+      // the run stops.
+      const auto unavailable = [&](const std::string& device, const char* what) {
+        Drop(worker);
+        // Halted in a wait by a stop request: the run stops, nothing lost.
+        if (stop_.requested()) return false;
+        if (connected_[static_cast<std::size_t>(worker)] == 0) throw;
+        prompt.message = what;
+        return Ask(&CellOperator::EpisodeAborted, prompt,
+                   device + " is not available (" + prompt.message + ") and no operator was given");
+      };
       try {
         if (!environment) {
           std::unique_ptr<Environment> fresh = environments_.Create(worker);
           const std::lock_guard<std::mutex> lock(slots_mutex_);
           environment = std::move(fresh);
         }
+        if (sensors_ != nullptr && !sensor) sensor = sensors_->Create(worker);
         connected_[static_cast<std::size_t>(worker)] = 1;
-        episode = RunEpisode(*environment, *controller, seed, options);
+        EpisodeOptions episode_options = options;
+        episode_options.sensor = sensor.get();
+        episode = RunEpisode(*environment, *controller, seed, episode_options);
       } catch (const EnvironmentUnavailable& error) {
-        // A cell that never answered in this run is a setup error; one that
-        // answered before is a robot to fix: one more aborted attempt
-        // (nothing ran, so nothing is stored), and the operator decides.
-        Drop(environment);
-        // Halted in a wait by a stop request: the run stops, nothing lost.
-        if (stop_.requested()) return;
-        if (connected_[static_cast<std::size_t>(worker)] == 0) throw;
-        prompt.message = error.what();
-        if (!Ask(&CellOperator::EpisodeAborted, prompt,
-                 "the robot is not available (" + prompt.message + ") and no operator was given")) {
-          return;
-        }
+        if (!unavailable("the robot", error.what())) return;
+        continue;
+      } catch (const SensorUnavailable& error) {
+        if (!unavailable("the success sensor", error.what())) return;
         continue;
       }
       EpisodeRecord record;
@@ -157,6 +171,7 @@ void EpisodeBatchRunner::Run(const EpisodeBatch& batch, const std::vector<int>& 
       record.reason = episode.reason;
       record.steps = episode.steps;
       record.final_progress = episode.final_progress;
+      record.measured_progress = episode.measured_progress;
       record.duration_seconds = (clock_.Monotonic() - begin).count();
       record.message = episode.message;
       if (keep_positions && episode.success()) {
@@ -172,9 +187,9 @@ void EpisodeBatchRunner::Run(const EpisodeBatch& batch, const std::vector<int>& 
         finished(std::move(record));
       }
       if (!aborted) return;
-      // The robot may be gone or faulted: reconnect (and re-check) before
-      // the next attempt.
-      Drop(environment);
+      // The robot may be gone or faulted, the camera blocked: reconnect
+      // (and re-check) both before the next attempt.
+      Drop(worker);
       if (stop_.requested()) return;
       prompt.message = episode.message;
       if (!Ask(&CellOperator::EpisodeAborted, prompt,

@@ -11,6 +11,14 @@
 // requested or the operator stopped the run. A cell that answered once and
 // is unavailable now (EnvironmentUnavailable from Create or Reset) counts
 // as one more aborted attempt, with nothing stored.
+//
+// With a success sensor factory, each worker also has its own sensor, made
+// lazily with its environment (Create(worker)), kept across batches and
+// dropped with the environment after an aborted attempt; a sensor that is
+// unavailable (SensorUnavailable from Create, Start or Finish) is handled
+// as an unavailable environment: a setup error until the cell's
+// environment and sensor were both made once, then an aborted attempt for
+// the operator.
 
 #include <atomic>
 #include <cstdint>
@@ -25,6 +33,7 @@
 #include "boptgmm/application/ports/environment.h"
 #include "boptgmm/application/ports/parallel_executor.h"
 #include "boptgmm/application/ports/run_events.h"
+#include "boptgmm/application/ports/success_sensor.h"
 #include "boptgmm/application/ports/trial_store.h"
 #include "boptgmm/application/run_method.h"
 
@@ -43,8 +52,10 @@ class EpisodeBatchRunner {
  public:
   // All arguments must outlive the runner. `cell_operator` may be null: then
   // an aborted episode, or a task whose scene a person resets, stops the run.
+  // `sensors` may be null: then the environments judge their episodes.
   EpisodeBatchRunner(const EnvironmentFactory& environments, ParallelExecutor& executor,
-                     const Clock& clock, const StopRequest& stop, CellOperator* cell_operator);
+                     const Clock& clock, const StopRequest& stop, CellOperator* cell_operator,
+                     const SuccessSensorFactory* sensors = nullptr);
   EpisodeBatchRunner(const EpisodeBatchRunner&) = delete;
   EpisodeBatchRunner& operator=(const EpisodeBatchRunner&) = delete;
   ~EpisodeBatchRunner();
@@ -65,8 +76,9 @@ class EpisodeBatchRunner {
  private:
   class StopWatch;
 
-  // Deactivates and destroys a worker's environment (under slots_mutex_).
-  void Drop(std::unique_ptr<Environment>& environment);
+  // Deactivates and destroys a worker's environment (under slots_mutex_),
+  // and destroys its sensor.
+  void Drop(int worker);
   // Asks the operator (one call at a time); false when they stop the run.
   bool Ask(OperatorDecision (CellOperator::*question)(const OperatorPrompt&),
            const OperatorPrompt& prompt, const std::string& without_operator);
@@ -76,11 +88,15 @@ class EpisodeBatchRunner {
   const Clock& clock_;
   const StopRequest& stop_;
   CellOperator* cell_operator_;
+  const SuccessSensorFactory* sensors_;
   std::vector<std::unique_ptr<Environment>> workers_;
+  // Per worker, when there is a sensor factory; only its worker touches it.
+  std::vector<std::unique_ptr<SuccessSensor>> worker_sensors_;
   // Guards the slots of workers_ against the stop watch, which halts them.
   std::mutex slots_mutex_;
-  // Per worker: whether its cell answered once in this run (then an
-  // EnvironmentUnavailable is a robot to fix, not a setup error).
+  // Per worker: whether its cell answered once in this run, its environment
+  // and sensor both made (then an EnvironmentUnavailable or
+  // SensorUnavailable is a device to fix, not a setup error).
   std::vector<char> connected_;  // not vector<bool>: workers write their own entries concurrently
   std::mutex operator_mutex_;
   std::atomic<bool> operator_stopped_{false};

@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <exception>
+#include <limits>
 #include <sstream>
 #include <utility>
 
@@ -23,6 +24,13 @@ std::string_view ToString(EpisodeStatus status) {
 }
 
 namespace {
+
+// A number as a person reads it in a message ("2", "0.15").
+std::string Number(double value) {
+  std::ostringstream out;
+  out << value;
+  return out.str();
+}
 
 GmrPolicy CheckedThreeDimensional(GmrPolicy policy) {
   if (policy.state_dim() != 3) {
@@ -59,9 +67,38 @@ EpisodeOutcome RunEpisode(Environment& environment, EpisodeController& controlle
   if (options.record_trajectory) outcome.trajectory.reserve(static_cast<std::size_t>(horizon) + 2);
 
   Observation observation = environment.Reset(seed);
+  SuccessSensor* const sensor = options.sensor;
+  // What the sensor's verdict needs, read before the loop.
+  double threshold = 0.0;
+  double grace_seconds = 0.0;
+  int sample_every = 1;
+  // Observation time and progress of the latest valid measurement.
+  double last_valid_time = 0.0;
+  double last_valid_progress = std::numeric_limits<double>::quiet_NaN();
+  if (sensor != nullptr) {
+    const SuccessSensorInfo& info = sensor->info();
+    threshold = info.success_threshold;
+    grace_seconds = info.grace_period.count();
+    sample_every = info.sample_every_steps;
+    const SuccessMeasurement start = sensor->Start(seed, observation);
+    if (!start.valid) {
+      // The episode cannot be judged: nothing moves.
+      if (options.record_trajectory) outcome.trajectory.push_back({observation, Eigen::Vector3d::Zero()});
+      outcome.reason = EpisodeStatus::kAborted;
+      outcome.final_progress = observation.object_joint;
+      outcome.message = "success sensor: " + sensor->Explain(start) + " at the start";
+      return outcome;
+    }
+    last_valid_progress = start.progress;
+  }
   controller.Begin(seed, observation);
   EpisodeStatus status = EpisodeStatus::kRunning;
   int steps = 0;
+  // Whether the sensor ended the loop: it measured success, or it lost the
+  // tags for longer than the grace period (`lost` says how).
+  bool sensor_reached = false;
+  bool sensor_lost = false;
+  SuccessMeasurement lost;
   while (status == EpisodeStatus::kRunning) {
     if (steps > horizon) {  // an environment that ignores its own horizon
       status = EpisodeStatus::kHorizon;
@@ -74,6 +111,24 @@ EpisodeOutcome RunEpisode(Environment& environment, EpisodeController& controlle
     observation = result.observation;
     status = result.status;
     ++steps;
+    if (sensor != nullptr && status == EpisodeStatus::kRunning && steps % sample_every == 0) {
+      const SuccessMeasurement sample = sensor->Sample(observation);
+      const double now = observation.time.count();
+      if (sample.valid) {
+        last_valid_time = now;
+        last_valid_progress = sample.progress;
+        if (sample.progress >= threshold) {
+          environment.Halt();  // a robot stops at once; Finish measures the scene as it stands
+          sensor_reached = true;
+          break;
+        }
+      } else if (now - last_valid_time > grace_seconds) {
+        environment.Halt();
+        sensor_lost = true;
+        lost = sample;
+        break;
+      }
+    }
   }
   if (options.record_trajectory) outcome.trajectory.push_back({observation, Eigen::Vector3d::Zero()});
   outcome.reason = status;
@@ -82,6 +137,43 @@ EpisodeOutcome RunEpisode(Environment& environment, EpisodeController& controlle
   if (status == EpisodeStatus::kSimulationError || status == EpisodeStatus::kAborted) {
     outcome.message = environment.FailureMessage();
   }
+  if (sensor == nullptr) return outcome;
+
+  // The sensor's verdict (messages are made only now, after the loop).
+  if (sensor_lost) {
+    outcome.reason = EpisodeStatus::kAborted;
+    outcome.measured_progress = last_valid_progress;
+    outcome.message = "success sensor: " + sensor->Explain(lost) + " for more than " +
+                      Number(grace_seconds) + " s";
+    return outcome;
+  }
+  if (status == EpisodeStatus::kSimulationError) return outcome;
+  if (status == EpisodeStatus::kAborted) {
+    outcome.measured_progress = last_valid_progress;
+    return outcome;
+  }
+  const SuccessMeasurement finish = sensor->Finish(observation);
+  if (!finish.valid) {
+    outcome.reason = EpisodeStatus::kAborted;
+    outcome.measured_progress = last_valid_progress;
+    outcome.message = "success sensor: " + sensor->Explain(finish) + " at the end";
+    return outcome;
+  }
+  outcome.measured_progress = finish.progress;
+  if (finish.progress >= threshold) {
+    outcome.reason = EpisodeStatus::kSuccess;
+    return outcome;
+  }
+  const std::string measured = Number(finish.progress) + " < " + Number(threshold) + " " +
+                               sensor->info().progress_unit;
+  if (status == EpisodeStatus::kSuccess) {
+    outcome.reason = EpisodeStatus::kHorizon;
+    outcome.message = "the environment reported success; the success sensor measured " + measured;
+  } else if (sensor_reached) {
+    outcome.reason = EpisodeStatus::kHorizon;
+    outcome.message = "the success sensor measured success while the episode ran, but " +
+                      measured + " at the end";
+  }
   return outcome;
 }
 
@@ -89,21 +181,36 @@ std::vector<EpisodeOutcome> RunEpisodes(const EnvironmentFactory& environments,
                                         const ControllerFactory& controllers,
                                         const std::vector<std::uint64_t>& seeds,
                                         ParallelExecutor& executor,
-                                        const EpisodeOptions& options) {
+                                        const EpisodeOptions& options,
+                                        const SuccessSensorFactory* sensors) {
+  if (options.sensor != nullptr) {
+    throw InvalidArgument(
+        "RunEpisodes: options.sensor is set, but one sensor cannot serve several workers; pass a "
+        "SuccessSensorFactory instead");
+  }
   const int workers = executor.num_workers();
   // Made lazily by the worker that uses them, so environments are built in
   // parallel; a worker only ever touches its own slot.
   std::vector<std::unique_ptr<Environment>> worker_environments(static_cast<std::size_t>(workers));
   std::vector<std::unique_ptr<EpisodeController>> worker_controllers(
       static_cast<std::size_t>(workers));
+  std::vector<std::unique_ptr<SuccessSensor>> worker_sensors(static_cast<std::size_t>(workers));
   std::vector<EpisodeOutcome> outcomes(seeds.size());
   executor.ForEach(static_cast<int>(seeds.size()), [&](int index, int worker) {
     auto& environment = worker_environments[static_cast<std::size_t>(worker)];
     auto& controller = worker_controllers[static_cast<std::size_t>(worker)];
+    auto& sensor = worker_sensors[static_cast<std::size_t>(worker)];
     if (!environment) environment = environments.Create(worker);
     if (!controller) controller = controllers();
-    outcomes[static_cast<std::size_t>(index)] =
-        RunEpisode(*environment, *controller, seeds[static_cast<std::size_t>(index)], options);
+    if (sensors != nullptr && !sensor) sensor = sensors->Create(worker);
+    EpisodeOptions episode_options = options;
+    episode_options.sensor = sensor.get();
+    EpisodeOutcome& outcome = outcomes[static_cast<std::size_t>(index)];
+    outcome = RunEpisode(*environment, *controller, seeds[static_cast<std::size_t>(index)],
+                         episode_options);
+    // A sensor that could not see (or a halted episode) starts afresh: a
+    // live camera is reopened.
+    if (outcome.reason == EpisodeStatus::kAborted) sensor.reset();
   });
   return outcomes;
 }
@@ -172,6 +279,7 @@ EvaluationSummary Summarise(std::vector<EpisodeOutcome> outcomes) {
     ++summary.episodes;
     if (outcome.success()) ++summary.successes;
     if (outcome.reason == EpisodeStatus::kSimulationError) ++summary.simulation_errors;
+    if (std::isfinite(outcome.measured_progress)) ++summary.sensed;
     total_steps += outcome.steps;
   }
   if (summary.episodes > 0) {
@@ -192,18 +300,20 @@ std::string EvaluationSummary::Report() const {
       << " %), mean length " << mean_steps << " steps; reasons:";
   for (const auto& [name, count] : reasons) out << " " << name << " " << count;
   if (aborted > 0) out << " (" << aborted << " aborted, not counted)";
+  if (sensed > 0) out << "; " << sensed << " judged by the success sensor";
   return out.str();
 }
 
 EvaluationSummary EvaluatePolicy(const GmrPolicy& policy, const EnvironmentFactory& environments,
                                  const std::vector<std::uint64_t>& seeds,
-                                 ParallelExecutor& executor, const EpisodeOptions& options) {
+                                 ParallelExecutor& executor, const EpisodeOptions& options,
+                                 const SuccessSensorFactory* sensors) {
   GmrController check(policy);  // fail on a wrong dimension before starting workers
   (void)check;
   const ControllerFactory controllers = [&policy] {
     return std::make_unique<GmrController>(policy);
   };
-  return Summarise(RunEpisodes(environments, controllers, seeds, executor, options));
+  return Summarise(RunEpisodes(environments, controllers, seeds, executor, options, sensors));
 }
 
 }  // namespace boptgmm

@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <charconv>
+#include <cmath>
 #include <string>
 #include <string_view>
 #include <utility>
@@ -117,6 +118,7 @@ RunReport MakeRunReport(const RunHistory& history, bool locked) {
   }
   for (const EpisodeRecord& episode : history.episodes) {
     if (episode.set == EpisodeSet::kTraining) ++report.training_episodes;
+    if (!std::isnan(episode.measured_progress)) ++report.sensed_episodes;
   }
 
   // Deep evaluations: the curve, the base, the incumbent and the first to 80 %.

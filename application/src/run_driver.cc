@@ -33,7 +33,8 @@ RunDriver::RunDriver(const OptimizePorts& ports, const RunRecord& record, RunHis
       base_(*record.definition.base_policy),
       demos_(demos),
       replay_(name_, ports.store.Describe(), std::move(history)),
-      episodes_(ports.environments, ports.executor, ports.clock, ports.stop, ports.cell_operator),
+      episodes_(ports.environments, ports.executor, ports.clock, ports.stop, ports.cell_operator,
+                ports.sensors),
       earlier_seconds_(record.wall_seconds),
       start_(ports.clock.Monotonic()) {
   summary_.run = name_;

@@ -298,6 +298,14 @@ std::string CheckEpisodeKey(const char* method, const std::string& run,
   return subject;
 }
 
+// NaN means "not measured"; an infinite progress is no measurement.
+void RequireMeasuredProgress(const char* method, const std::string& subject, double progress) {
+  if (std::isinf(progress)) {
+    Refuse(method, subject,
+           "measured_progress = " + Number(progress) + " is infinite (NaN means not measured)");
+  }
+}
+
 void RequireDuration(const char* method, const std::string& subject, double seconds) {
   if (!std::isfinite(seconds) || seconds < 0.0) {
     Refuse(method, subject, "duration_seconds = " + Number(seconds) + " must be finite and >= 0");
@@ -327,6 +335,7 @@ void TrialStore::AddEpisode(const std::string& run, const EpisodeRecord& episode
   if (!std::isfinite(episode.final_progress)) {
     Refuse(kMethod, subject, "final_progress = " + Number(episode.final_progress) + " is not finite");
   }
+  RequireMeasuredProgress(kMethod, subject, episode.measured_progress);
   RequireDuration(kMethod, subject, episode.duration_seconds);
   if (episode.positions.size() != 0 && episode.positions.cols() != 3) {
     Refuse(kMethod, subject,
@@ -348,6 +357,7 @@ void TrialStore::AddAbortedEpisode(const std::string& run, const EpisodeRecord& 
   if (std::isinf(episode.final_progress)) {
     Refuse(kMethod, subject, "final_progress = " + Number(episode.final_progress) + " is infinite");
   }
+  RequireMeasuredProgress(kMethod, subject, episode.measured_progress);
   RequireDuration(kMethod, subject, episode.duration_seconds);
   if (episode.positions.size() != 0) {
     Refuse(kMethod, subject, "an aborted episode keeps no positions");

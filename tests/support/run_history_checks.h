@@ -40,6 +40,7 @@ inline void RequireSameOutcomes(const RunHistory& a, const RunHistory& b) {
     CHECK(a.episodes[i].reason == b.episodes[i].reason);
     CHECK(a.episodes[i].steps == b.episodes[i].steps);
     CHECK(BitEqual(a.episodes[i].final_progress, b.episodes[i].final_progress));
+    CHECK(BitEqual(a.episodes[i].measured_progress, b.episodes[i].measured_progress));
     CHECK(BitEqual(a.episodes[i].positions, b.episodes[i].positions));
   }
   REQUIRE(a.run.definition.base_policy.has_value());

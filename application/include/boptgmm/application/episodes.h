@@ -5,6 +5,7 @@
 
 #include <cstdint>
 #include <functional>
+#include <limits>
 #include <map>
 #include <memory>
 #include <string>
@@ -16,6 +17,7 @@
 #include "boptgmm/application/ports/episode_controller.h"
 #include "boptgmm/application/ports/parallel_executor.h"
 #include "boptgmm/application/ports/run_events.h"
+#include "boptgmm/application/ports/success_sensor.h"
 #include "boptgmm/domain/gmr.h"
 
 namespace boptgmm {
@@ -53,10 +55,18 @@ struct EpisodeOutcome {
   bool success() const { return reason == EpisodeStatus::kSuccess; }
   /// Control steps taken.
   int steps = 0;
-  /// Progress joint at the end (m or rad).
+  /// The environment's own progress joint at the end (m or rad), whether or
+  /// not a success sensor judged the episode.
   double final_progress = 0.0;
-  /// Environment::FailureMessage() for kSimulationError and kAborted, else
-  /// empty.
+  /// The success sensor's progress (its unit) that judged the episode:
+  /// Finish's measurement. For a kAborted episode, the latest valid
+  /// measurement of Start, Sample or Finish (what the sensor last saw). NaN
+  /// without a sensor, when it measured nothing valid, and after a
+  /// kSimulationError (which the sensor does not judge).
+  double measured_progress = std::numeric_limits<double>::quiet_NaN();
+  /// Environment::FailureMessage() for kSimulationError and kAborted, or why
+  /// the success sensor aborted the episode ("success sensor: …") or
+  /// overruled the environment's success; else empty.
   std::string message;
   /// Every step when recording was asked for (initial observation first, the
   /// final observation last with a zero command), else empty.
@@ -72,13 +82,36 @@ struct EpisodeOptions {
   /// (Environment::Halt) and ends as kAborted. For real robots, which must
   /// not finish an episode after Ctrl-C.
   const StopRequest* halt_on = nullptr;
+  /// When set: the success sensor that judges the episode instead of the
+  /// environment (see RunEpisode). Used by one episode at a time.
+  SuccessSensor* sensor = nullptr;
 };
 
 /// Resets `environment` with `seed`, then alternates controller and
 /// environment until the episode ends (the environment enforces its horizon;
 /// as a guard the loop also stops after horizon + 1 steps, reporting
 /// kHorizon).
-/// @throws whatever Environment::Reset throws (ExternalError subclasses).
+///
+/// With `options.sensor` (threshold T, grace period G and sampling interval
+/// k from its info()):
+///  1. After the reset, sensor.Start: not valid → kAborted at 0 steps
+///     ("success sensor: <Explain> at the start").
+///  2. After every k-th step (counted from 1) that leaves the episode
+///     running, sensor.Sample: valid with progress ≥ T → environment.Halt()
+///     and the episode stops there; not valid for more than G seconds of
+///     observation time since the last valid measurement (Start's at time 0
+///     to begin with) → environment.Halt() and kAborted ("success sensor:
+///     <Explain> for more than G s").
+///  3. Unless the environment ended the episode with kSimulationError or
+///     kAborted (then its reason stands), sensor.Finish on the last
+///     observation: not valid → kAborted ("… at the end"); progress ≥ T →
+///     kSuccess; else the environment's reason, or kHorizon when it reported
+///     kSuccess ("the environment reported success; the success sensor
+///     measured X < T unit") or the sensor's own early stop did not hold.
+/// The control loop allocates nothing (messages are made after it), with or
+/// without a sensor.
+/// @throws whatever Environment::Reset throws (ExternalError subclasses),
+///         and SensorUnavailable from the sensor's Start or Finish.
 EpisodeOutcome RunEpisode(Environment& environment, EpisodeController& controller,
                           std::uint64_t seed, const EpisodeOptions& options = {});
 
@@ -86,15 +119,21 @@ EpisodeOutcome RunEpisode(Environment& environment, EpisodeController& controlle
 using ControllerFactory = std::function<std::unique_ptr<EpisodeController>()>;
 
 /// Runs one episode per seed on `executor`'s workers, each worker with its own
-/// environment (from `environments`) and controller (from `controllers`).
-/// Outcomes are in seed order and depend only on the seeds, not on the
-/// number of workers or the scheduling.
-/// @throws ExternalError when an environment cannot be made or reset.
+/// environment (from `environments`) and controller (from `controllers`),
+/// and, when `sensors` is given, its own success sensor (Create(worker),
+/// made with the environment; remade after an aborted episode) that judges
+/// its episodes. Outcomes are in seed order and depend only on the seeds,
+/// not on the number of workers or the scheduling.
+/// @throws InvalidArgument when options.sensor is set (one sensor cannot
+///         serve several workers: pass a factory).
+/// @throws ExternalError when an environment cannot be made or reset, or a
+///         sensor cannot be made, started or finished (SensorUnavailable).
 std::vector<EpisodeOutcome> RunEpisodes(const EnvironmentFactory& environments,
                                         const ControllerFactory& controllers,
                                         const std::vector<std::uint64_t>& seeds,
                                         ParallelExecutor& executor,
-                                        const EpisodeOptions& options = {});
+                                        const EpisodeOptions& options = {},
+                                        const SuccessSensorFactory* sensors = nullptr);
 
 /// The first `count` successful episodes of `controller` (a demonstrator)
 /// on seeds DeriveSeed(seed, attempt), attempt = 0, 1, …, with trajectories
@@ -136,9 +175,13 @@ struct EvaluationSummary {
   std::map<std::string, int> reasons;
   /// Episodes that ended with kSimulationError: not the policy's failures.
   int simulation_errors = 0;
-  /// Episodes that ended with kAborted (the robot was lost or halted): not
-  /// counted at all. `episodes`, `successes` and the rates cover the others.
+  /// Episodes that ended with kAborted (the robot was lost or halted, or the
+  /// success sensor could not see): not counted at all. `episodes`,
+  /// `successes` and the rates cover the others.
   int aborted = 0;
+  /// Counted episodes whose progress a success sensor measured (a finite
+  /// measured_progress); 0 without a sensor.
+  int sensed = 0;
   /// Per-episode outcomes, in seed order.
   std::vector<EpisodeOutcome> outcomes;
   /// A one-line human-readable report.
@@ -149,11 +192,15 @@ struct EvaluationSummary {
 EvaluationSummary Summarise(std::vector<EpisodeOutcome> outcomes);
 
 /// Runs `policy` once per seed (RunEpisodes with one GmrController per
-/// worker) and summarises.
-/// @throws InvalidArgument when the policy's state dimension is not 3.
-/// @throws ExternalError when an environment cannot be made or reset.
+/// worker and, when `sensors` is given, one success sensor per worker) and
+/// summarises.
+/// @throws InvalidArgument when the policy's state dimension is not 3, or as
+///         RunEpisodes.
+/// @throws ExternalError when an environment cannot be made or reset, or a
+///         sensor fails (SensorUnavailable).
 EvaluationSummary EvaluatePolicy(const GmrPolicy& policy, const EnvironmentFactory& environments,
                                  const std::vector<std::uint64_t>& seeds,
-                                 ParallelExecutor& executor, const EpisodeOptions& options = {});
+                                 ParallelExecutor& executor, const EpisodeOptions& options = {},
+                                 const SuccessSensorFactory* sensors = nullptr);
 
 }  // namespace boptgmm

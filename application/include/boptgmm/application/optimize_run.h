@@ -23,6 +23,7 @@
 #include "boptgmm/application/ports/environment.h"
 #include "boptgmm/application/ports/parallel_executor.h"
 #include "boptgmm/application/ports/run_events.h"
+#include "boptgmm/application/ports/success_sensor.h"
 #include "boptgmm/application/ports/trial_store.h"
 #include "boptgmm/domain/demonstration.h"
 #include "boptgmm/domain/errors.h"
@@ -120,6 +121,11 @@ struct OptimizePorts {
   /// episode; null: an aborted episode stops the run (resumable), and a task
   /// whose scene a person resets cannot run.
   CellOperator* cell_operator = nullptr;
+  /// Makes the success sensor of each worker (cell), which then judges every
+  /// episode instead of the environment (RunEpisode) and whose progress is
+  /// stored with it (EpisodeRecord::measured_progress); null: the
+  /// environment judges its episodes.
+  const SuccessSensorFactory* sensors = nullptr;
 };
 
 /// Runs and resumes optimisation runs. Not copyable or movable.

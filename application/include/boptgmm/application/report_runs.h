@@ -113,6 +113,10 @@ struct RunReport {
   /// Aborted episode attempts stored (the robot was lost, halted or
   /// faulted; each was run again and counts only then).
   int aborted_episodes = 0;
+  /// Stored episodes (training and deep evaluation, aborted attempts left
+  /// out) whose success a success sensor judged: a measured_progress that is
+  /// not NaN. 0 for a run without a sensor.
+  int sensed_episodes = 0;
   /// Deep evaluations stored (complete or not), the base included.
   int evaluations = 0;
   int evaluations_complete = 0;

@@ -146,11 +146,17 @@ struct EpisodeRecord {
   EpisodeStatus reason = EpisodeStatus::kHorizon;
   /// Control steps taken.
   int steps = 0;
-  /// The task's progress joint at the end (m or rad).
+  /// The task's progress joint at the end (m or rad), as the environment
+  /// reports it.
   double final_progress = 0.0;
+  /// The progress a success sensor measured (EpisodeOutcome::
+  /// measured_progress, in the sensor's unit); NaN = not measured (no sensor,
+  /// or nothing valid). Never infinite.
+  double measured_progress = std::numeric_limits<double>::quiet_NaN();
   /// Wall time of the episode (s).
   double duration_seconds = 0.0;
-  /// The environment's failure message, else empty.
+  /// The environment's failure message, or the success sensor's reason for
+  /// aborting or overruling the episode, else empty.
   std::string message;
   /// The end-effector positions in the object frame, one row per control
   /// period (N × 3), when the run keeps them (the online-GMM baseline keeps
@@ -365,7 +371,8 @@ class TrialStore : public TrialStoreReader {
   ///         negative owner, index or step count, an index not below the
   ///         owner's planned episodes, a reason that is not an end reason
   ///         (kRunning or outside EpisodeStatus), a final progress that is
-  ///         not finite, a duration that is negative or not finite, or
+  ///         not finite, a measured progress that is infinite, a duration
+  ///         that is negative or not finite, or
   ///         positions that are not N x 3 (or empty) and finite.
   /// @throws TrialStoreError kExists when (set, owner, index) is stored
   ///         already, kNotFound when its trial or evaluation is not.
