@@ -18,10 +18,12 @@
 #include "boptgmm/application/optimize_run.h"
 #include "boptgmm/application/optimize_settings.h"
 #include "boptgmm/application/ports/cell_operator.h"
+#include "boptgmm/domain/bits.h"
 #include "boptgmm/domain/random.h"
 #include "boptgmm/domain/update_space.h"
 #include "boptgmm/infrastructure/thread_pool_executor.h"
 #include "fake_environment.h"
+#include "fake_success_sensor.h"
 #include "reach_task.h"
 #include "fake_trial_store.h"
 #include "support/run_history_checks.h"
@@ -243,7 +245,8 @@ struct Cell {
                                   .clock = clock,
                                   .stop = stop,
                                   .progress = progress,
-                                  .cell_operator = person});
+                                  .cell_operator = person,
+                                  .sensors = sensors});
     return run.Run(request);
   }
   OptimizeSummary Resume(const std::string& name, CellOperator* person) {
@@ -253,10 +256,13 @@ struct Cell {
                                   .clock = clock,
                                   .stop = stop,
                                   .progress = progress,
-                                  .cell_operator = person});
+                                  .cell_operator = person,
+                                  .sensors = sensors});
     return run.Resume(name, {});
   }
   TrialStore& store;
+  // When set: the cells' success sensors.
+  const SuccessSensorFactory* sensors = nullptr;
   CellScript script;
   CellFactory factory;
   ThreadPoolExecutor executor;
@@ -486,6 +492,132 @@ TEST_CASE("a cell whose scene a person resets asks before every episode",
     CHECK(stopped.ending == RunEnding::kInterrupted);
     CHECK(stopped.episodes_run == 0);
     CHECK(stopped.message.find("needs a person to reset the scene") != std::string::npos);
+  }
+}
+
+// --- Success sensors in the batch runner ---------------------------------
+
+// The fake reads the point's x, as the environment does: threshold 1 m,
+// grace 0.25 s (2.5 control periods of the reach task).
+using testing::FakeSensorInfo;
+using testing::FakeSensorScript;
+using testing::FakeSuccessSensorFactory;
+
+RunHistory SensedHistory() {
+  InMemoryTrialStore store;
+  Cell cell(store);
+  const FakeSuccessSensorFactory sensors(FakeSensorInfo(1.0), {{}});
+  cell.sensors = &sensors;
+  ScriptedOperator person;
+  REQUIRE(cell.Run(SmallRequest(), &person).ending == RunEnding::kFinished);
+  CHECK(person.aborts.empty());
+  return store.LoadHistory("cell-run");
+}
+
+TEST_CASE("a sensor that reads the joint judges as the environment and stores what it measured",
+          "[application][optimize][aborted][sensor]") {
+  const RunHistory plain = UninterruptedHistory();
+  const RunHistory sensed = SensedHistory();
+  REQUIRE(sensed.episodes.size() == plain.episodes.size());
+  for (std::size_t i = 0; i < sensed.episodes.size(); ++i) {
+    INFO("episode " << i);
+    CHECK(sensed.episodes[i].reason == plain.episodes[i].reason);
+    CHECK(sensed.episodes[i].steps == plain.episodes[i].steps);
+    CHECK(BitEqual(sensed.episodes[i].final_progress, plain.episodes[i].final_progress));
+    CHECK(std::isnan(plain.episodes[i].measured_progress));
+    CHECK(BitEqual(sensed.episodes[i].measured_progress, sensed.episodes[i].final_progress));
+  }
+  REQUIRE(sensed.trials.size() == plain.trials.size());
+  for (std::size_t i = 0; i < sensed.trials.size(); ++i) {
+    CHECK(sensed.trials[i].successes == plain.trials[i].successes);
+  }
+}
+
+TEST_CASE("an attempt the sensor aborts is stored with its measurement and run again",
+          "[application][optimize][aborted][sensor]") {
+  const RunHistory expected = SensedHistory();
+  InMemoryTrialStore store;
+  Cell cell(store);
+  // The first sensor loses its tags from its second sample on.
+  const FakeSuccessSensorFactory sensors(FakeSensorInfo(1.0),
+                                         {{.invalid_from_sample = 2}, {}});
+  cell.sensors = &sensors;
+  ScriptedOperator person;
+  const OptimizeSummary outcome = cell.Run(SmallRequest(), &person);
+  CHECK(outcome.ending == RunEnding::kFinished);
+  CHECK(outcome.episodes_aborted == 1);
+  const RunHistory history = store.LoadHistory("cell-run");
+  RequireSameOutcomes(history, expected);
+  REQUIRE(history.aborted.size() == 1);
+  const EpisodeRecord& attempt = history.aborted[0];
+  CHECK(attempt.set == EpisodeSet::kEvaluation);
+  CHECK(attempt.index == 0);
+  CHECK(attempt.seed == HeldOutEpisodeSeed(kRunSeed, 0));
+  CHECK(attempt.steps == 4);  // 0.3 s after the last valid sample (step 1)
+  CHECK(attempt.message ==
+        "success sensor: moving_tag_not_seen in 3 of 3 frames for more than 0.25 s");
+  // What the sensor saw last: the point after one step, before it stopped.
+  CHECK(std::isfinite(attempt.measured_progress));
+  CHECK(attempt.measured_progress >= 0.0);
+  CHECK(attempt.measured_progress < attempt.final_progress);
+  // The environment and the sensor were both made again for the rerun.
+  CHECK(sensors.log.created == 2);
+  CHECK(cell.script.configured == 2);
+  CHECK(cell.script.halts == 1);
+  REQUIRE(person.aborts.size() == 1);
+  CHECK(person.aborts[0].message == attempt.message);
+  CHECK(person.aborts[0].cell == "cell 0");
+}
+
+TEST_CASE("a sensor that cannot be made before its cell ever answered ends the run",
+          "[application][optimize][aborted][sensor]") {
+  InMemoryTrialStore store;
+  Cell cell(store);
+  const FakeSuccessSensorFactory sensors(FakeSensorInfo(1.0), {{}}, {0});
+  cell.sensors = &sensors;
+  ScriptedOperator person;
+  CHECK_THROWS_AS(cell.Run(SmallRequest(), &person), SensorUnavailable);
+  CHECK(person.aborts.empty());
+  CHECK(store.LoadHistory("cell-run").episodes.empty());
+}
+
+TEST_CASE("a sensor unavailable after its cell answered is an attempt for the operator",
+          "[application][optimize][aborted][sensor]") {
+  const RunHistory expected = SensedHistory();
+  // The first sensor's camera stops at its first Finish; the second cannot
+  // be opened; the third works.
+  const FakeSuccessSensorFactory sensors(FakeSensorInfo(1.0),
+                                         {{.unavailable_at_finish = true}, {}}, {1});
+  SECTION("with an operator: asked twice, nothing stored for those attempts") {
+    InMemoryTrialStore store;
+    Cell cell(store);
+    cell.sensors = &sensors;
+    ScriptedOperator person;
+    const OptimizeSummary outcome = cell.Run(SmallRequest(), &person);
+    CHECK(outcome.ending == RunEnding::kFinished);
+    const RunHistory history = store.LoadHistory("cell-run");
+    RequireSameOutcomes(history, expected);
+    CHECK(history.aborted.empty());
+    REQUIRE(person.aborts.size() == 2);
+    CHECK(person.aborts[0].message == "fake camera: stopped delivering frames");
+    CHECK(person.aborts[1].message == "fake camera of cell 0 cannot be opened");
+    CHECK(person.aborts[0].episode == "evaluation 0, episode 0");
+    CHECK(sensors.log.created == 3);
+  }
+  SECTION("without one: the run stops, resumable") {
+    InMemoryTrialStore store;
+    Cell cell(store);
+    cell.sensors = &sensors;
+    const OptimizeSummary stopped = cell.Run(SmallRequest(), nullptr);
+    CHECK(stopped.ending == RunEnding::kInterrupted);
+    CHECK(stopped.message.find("the success sensor is not available (fake camera: stopped "
+                               "delivering frames) and no operator was given") !=
+          std::string::npos);
+    // A new process (here: a new OptimizeRun) with a working camera.
+    const FakeSuccessSensorFactory working(FakeSensorInfo(1.0), {{}});
+    cell.sensors = &working;
+    CHECK(cell.Resume("cell-run", nullptr).ending == RunEnding::kFinished);
+    RequireSameOutcomes(store.LoadHistory("cell-run"), expected);
   }
 }
 
