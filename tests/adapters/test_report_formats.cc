@@ -71,6 +71,13 @@ RunReport ReachingRun() {
   h.trials.push_back(Trial(5, TrialStatus::kPending, 0, std::nan("")));
   AddTrainingEpisodes(&h, 5, 10);
   h.evaluations = {Evaluation(0, -1, 0, 20), Evaluation(1, 2, 30, 41), Evaluation(2, 4, 50, 45)};
+  // A success sensor judged trial 5's episodes; an aborted attempt counts
+  // for nothing.
+  for (EpisodeRecord& e : h.episodes) {
+    if (e.owner == 5) e.measured_progress = 0.125 * e.index;
+  }
+  h.aborted.resize(1);
+  h.aborted[0].measured_progress = 0.5;
   return MakeRunReport(h, false);
 }
 
@@ -228,6 +235,9 @@ TEST_CASE("report CSV quotes as RFC 4180 says and keeps exact numbers",
   CHECK(cell(2, "episodes_to_80").empty());
   CHECK(cell(2, "incumbent_evaluation") == "0");
   CHECK(cell(2, "trials_invalid") == "1");
+  CHECK(cell(1, "aborted_episodes") == "1");
+  CHECK(cell(1, "sensed_episodes") == "10");
+  CHECK(cell(2, "sensed_episodes") == "0");
 }
 
 TEST_CASE("listing CSV has one row per run", "[adapters][report][csv]") {
@@ -300,6 +310,8 @@ TEST_CASE("report JSON reads back with the exact numbers", "[adapters][report][j
 
   const nlohmann::json& b = doc["runs"][1];
   CHECK(b["summary"]["episodes_to_80"].is_null());
+  CHECK(a["summary"]["sensed_episodes"] == 10);
+  CHECK(b["summary"]["sensed_episodes"] == 0);
   CHECK(b["summary"]["status"] == "interrupted");
   CHECK(b["summary"]["incumbent_evaluation"] == 0);
   CHECK(b["summary"]["incumbent_success"].get<double>() == 0.5);

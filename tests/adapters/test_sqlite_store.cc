@@ -180,12 +180,12 @@ TEST_CASE("SqliteTrialStore keeps everything across a reopen", "[adapters][sqlit
   REQUIRE(written.episodes.size() == 4);
   CHECK(written.episodes[3].set == EpisodeSet::kEvaluation);
 
-  // A second reopen reads the same bits, and the file is at schema 2.
+  // A second reopen reads the same bits, and the file is at schema 3.
   const RunHistory reread = Open(path)->LoadHistory("run");
   CHECK(SameHistory(reread, written));
   RawDb raw(path);
-  CHECK(raw.Int("PRAGMA user_version") == 2);
-  CHECK(raw.Int("SELECT count(*) FROM schema_version WHERE version IN (1, 2)") == 2);
+  CHECK(raw.Int("PRAGMA user_version") == 3);
+  CHECK(raw.Int("SELECT count(*) FROM schema_version WHERE version IN (1, 2, 3)") == 3);
   CHECK(raw.Int("PRAGMA application_id") == 0x42474D4D);
   CHECK(raw.Int("SELECT count(*) FROM episodes") == 4);
 }
@@ -289,7 +289,7 @@ TEST_CASE("SqliteTrialStore refuses a newer schema and leaves the file unchanged
   for (const Access access : {Access::kReadWrite, Access::kReadOnly}) {
     std::string message;
     CHECK(OpenFailure(path, access, &message) == Kind::kNewerSchema);
-    CHECK(message.find("schema 7, this build reads <= 2") != std::string::npos);
+    CHECK(message.find("schema 7, this build reads <= 3") != std::string::npos);
     CHECK(message.find(path.string()) != std::string::npos);
     CHECK(ReadText(path) == bytes);
   }
@@ -300,11 +300,11 @@ TEST_CASE("SqliteTrialStore migrates in one transaction and keeps the data",
   const TempDir dir;
   const fs::path path = dir / "runs.db";
 
-  SECTION("an empty file becomes a version-2 database") {
+  SECTION("an empty file becomes a version-3 database") {
     WriteText(path, "");
     Open(path)->CreateRun(MakeRun("run"));
     RawDb raw(path);
-    CHECK(raw.Int("PRAGMA user_version") == 2);
+    CHECK(raw.Int("PRAGMA user_version") == 3);
     CHECK(raw.Int("SELECT count(*) FROM runs") == 1);
   }
 
@@ -322,35 +322,35 @@ TEST_CASE("SqliteTrialStore migrates in one transaction and keeps the data",
     FillDatabase(path);
     std::vector<sqlite::Migration> steps(sqlite::Migrations().begin(),
                                          sqlite::Migrations().end());
-    REQUIRE(steps.size() == 2);
+    REQUIRE(steps.size() == 3);
     // A step that fails half-way leaves version and data as they were.
     steps.push_back({"add a column, then fail",
                      "ALTER TABLE runs ADD COLUMN note TEXT NOT NULL DEFAULT '';"
                      "INSERT INTO no_such_table VALUES (1)"});
     {
       sqlite::Connection connection(path, SQLITE_OPEN_READWRITE);
-      CHECK_THROWS_AS(sqlite::Migrate(connection, 2, steps, "2026-12-14T09:00:00Z"),
+      CHECK_THROWS_AS(sqlite::Migrate(connection, 3, steps, "2026-12-14T09:00:00Z"),
                       TrialStoreError);
     }
     {
       RawDb raw(path);
-      CHECK(raw.Int("PRAGMA user_version") == 2);
+      CHECK(raw.Int("PRAGMA user_version") == 3);
       CHECK(raw.Int("SELECT count(*) FROM pragma_table_info('runs') WHERE name = 'note'") == 0);
     }
     steps.back() = {"add a note column", "ALTER TABLE runs ADD COLUMN note TEXT NOT NULL DEFAULT ''"};
     {
       sqlite::Connection connection(path, SQLITE_OPEN_READWRITE);
-      sqlite::Migrate(connection, 2, steps, "2026-12-14T09:00:00Z");
+      sqlite::Migrate(connection, 3, steps, "2026-12-14T09:00:00Z");
     }
     RawDb raw(path);
-    CHECK(raw.Int("PRAGMA user_version") == 3);
-    CHECK(raw.Int("SELECT count(*) FROM schema_version") == 3);
-    CHECK(raw.Int("SELECT count(*) FROM schema_version WHERE version = 3 AND "
+    CHECK(raw.Int("PRAGMA user_version") == 4);
+    CHECK(raw.Int("SELECT count(*) FROM schema_version") == 4);
+    CHECK(raw.Int("SELECT count(*) FROM schema_version WHERE version = 4 AND "
                   "description = 'add a note column' AND "
                   "applied_utc = '2026-12-14T09:00:00Z'") == 1);
     CHECK(raw.Int("SELECT count(*) FROM episodes") == 4);
     CHECK(raw.Int("SELECT count(*) FROM pragma_table_info('runs') WHERE name = 'note'") == 1);
-    // This build reads schema 2 at most.
+    // This build reads schema 3 at most.
     CHECK(OpenFailure(path, Access::kReadWrite, nullptr) == Kind::kNewerSchema);
   }
 }
@@ -364,8 +364,8 @@ TEST_CASE("SqliteTrialStore reads a schema-1 file as it is and upgrades it when 
   {
     // What bopt-gmm before aborted episodes wrote.
     RawDb raw(path);
-    raw.Exec("DROP TABLE aborted_episodes; DELETE FROM schema_version WHERE version = 2; "
-             "PRAGMA user_version = 1");
+    raw.Exec("ALTER TABLE episodes DROP COLUMN measured_progress; DROP TABLE aborted_episodes; "
+             "DELETE FROM schema_version WHERE version >= 2; PRAGMA user_version = 1");
   }
   const std::string bytes = ReadText(path);
   {
@@ -392,13 +392,99 @@ TEST_CASE("SqliteTrialStore reads a schema-1 file as it is and upgrades it when 
     REQUIRE(upgraded.aborted.size() == 1);
     CHECK(upgraded.aborted[0].message == "robot lost");
     CHECK(std::isnan(upgraded.aborted[0].final_progress));
+    CHECK(std::isnan(upgraded.aborted[0].measured_progress));
     CHECK(upgraded.episodes.size() == written.episodes.size());
     CHECK(upgraded.trials.size() == written.trials.size());
   }
   RawDb raw(path);
-  CHECK(raw.Int("PRAGMA user_version") == 2);
-  CHECK(raw.Int("SELECT count(*) FROM schema_version WHERE version = 2") == 1);
+  CHECK(raw.Int("PRAGMA user_version") == 3);
+  CHECK(raw.Int("SELECT count(*) FROM schema_version WHERE version IN (2, 3)") == 2);
   CHECK(raw.Int("SELECT count(*) FROM sqlite_schema WHERE name = 'aborted_episodes'") == 1);
+  CHECK(raw.Int("SELECT count(*) FROM pragma_table_info('episodes') WHERE name = "
+                "'measured_progress'") == 1);
+}
+
+// What bopt-gmm before measured progress wrote: schema 2.
+void DowngradeToSchema2(const fs::path& path) {
+  RawDb raw(path);
+  raw.Exec("ALTER TABLE episodes DROP COLUMN measured_progress; "
+           "ALTER TABLE aborted_episodes DROP COLUMN measured_progress; "
+           "DELETE FROM schema_version WHERE version = 3; PRAGMA user_version = 2");
+}
+
+EpisodeRecord AbortedAttempt(int index, double measured) {
+  EpisodeRecord attempt;
+  attempt.set = EpisodeSet::kEvaluation;
+  attempt.owner = 0;
+  attempt.index = index;
+  attempt.seed = 70 + static_cast<std::uint64_t>(index);
+  attempt.reason = EpisodeStatus::kAborted;
+  attempt.steps = 9;
+  attempt.final_progress = 0.25;
+  attempt.measured_progress = measured;
+  attempt.message = "success sensor: moving_tag_not_seen in 5 of 5 frames for more than 2 s";
+  return attempt;
+}
+
+TEST_CASE("SqliteTrialStore keeps measured progress in a nullable column, NaN as NULL",
+          "[adapters][sqlite]") {
+  const TempDir dir;
+  const fs::path path = dir / "runs.db";
+  FillDatabase(path);
+  Open(path)->AddAbortedEpisode("run", AbortedAttempt(0, 1.0 / 3.0));
+  const RunHistory read = Open(path)->LoadHistory("run");
+  REQUIRE(read.episodes.size() == 4);
+  CHECK(std::isnan(read.episodes[0].measured_progress));
+  CHECK(std::signbit(read.episodes[1].measured_progress));  // -0.0 survives
+  CHECK(read.episodes[1].measured_progress == 0.0);
+  CHECK(SameBits(read.episodes[2].measured_progress, 1.0 / 7.0));
+  REQUIRE(read.aborted.size() == 1);
+  CHECK(SameBits(read.aborted[0].measured_progress, 1.0 / 3.0));
+  RawDb raw(path);
+  CHECK(raw.Int("SELECT count(*) FROM episodes WHERE measured_progress IS NULL") == 1);
+  CHECK(raw.Int("SELECT count(*) FROM episodes WHERE typeof(measured_progress) = 'real'") == 3);
+  CHECK(raw.Int("SELECT count(*) FROM aborted_episodes WHERE measured_progress IS NOT NULL") == 1);
+}
+
+TEST_CASE("SqliteTrialStore reads a schema-2 file as it is and upgrades it when writing",
+          "[adapters][sqlite]") {
+  const TempDir dir;
+  const fs::path path = dir / "runs.db";
+  FillDatabase(path);
+  Open(path)->AddAbortedEpisode("run", AbortedAttempt(0, 0.5));
+  RunHistory written = Open(path)->LoadHistory("run");
+  DowngradeToSchema2(path);
+  // The old file holds no measurements: they read as not measured.
+  for (EpisodeRecord& episode : written.episodes) {
+    episode.measured_progress = std::numeric_limits<double>::quiet_NaN();
+  }
+  written.aborted[0].measured_progress = std::numeric_limits<double>::quiet_NaN();
+  const std::string bytes = ReadText(path);
+  {
+    const RunHistory read = OpenSqliteTrialStoreReader(path)->LoadHistory("run");
+    CHECK(SameHistory(read, written));
+  }
+  CHECK(ReadText(path) == bytes);  // a reader changes nothing
+
+  {
+    const auto store = Open(path);
+    store->AddAbortedEpisode("run", AbortedAttempt(0, -0.75));
+    const RunHistory upgraded = store->LoadHistory("run");
+    REQUIRE(upgraded.aborted.size() == 2);
+    CHECK(SameEpisode(upgraded.aborted[0], written.aborted[0]));
+    CHECK(SameBits(upgraded.aborted[1].measured_progress, -0.75));
+    REQUIRE(upgraded.episodes.size() == written.episodes.size());
+    for (std::size_t i = 0; i < upgraded.episodes.size(); ++i) {
+      CHECK(SameEpisode(upgraded.episodes[i], written.episodes[i]));
+    }
+  }
+  RawDb raw(path);
+  CHECK(raw.Int("PRAGMA user_version") == 3);
+  CHECK(raw.Int("SELECT count(*) FROM schema_version WHERE version = 3 AND description = 'add "
+                "measured_progress to episodes and aborted_episodes'") == 1);
+  CHECK(raw.Int("SELECT count(*) FROM pragma_table_info('aborted_episodes') WHERE name = "
+                "'measured_progress'") == 1);
+  CHECK(raw.Int("SELECT count(*) FROM episodes WHERE measured_progress IS NULL") == 4);
 }
 
 TEST_CASE("SqliteTrialStore reports stored rows that do not decode as kCorrupt",
@@ -992,7 +1078,7 @@ TEST_CASE("SqliteTrialStore needs a clock to write and never reads the system ti
   store->SetRunStatus("run", RunStatus::kInterrupted, 2.0, "");
   RawDb raw(path);
   CHECK(raw.Int("SELECT count(*) FROM schema_version WHERE applied_utc = '2030-06-07T08:09:10Z'") ==
-        2);
+        3);
   CHECK(raw.Int("SELECT count(*) FROM run_holders WHERE since_utc = '2030-06-07T08:09:10Z'") == 1);
   CHECK(raw.Int("SELECT count(*) FROM runs WHERE updated_utc = '2030-06-07T08:09:10Z'") == 1);
   // Readers need none.

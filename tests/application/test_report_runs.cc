@@ -138,8 +138,15 @@ TEST_CASE("a report reads base, incumbent, curve and the first 80 % from the his
                          Evaluation(3, 4, 50, 45)};  // 90 %
 
   history.aborted.resize(2);  // two aborted attempts, kept apart
+  history.aborted[0].measured_progress = 0.25;  // not a judged episode
+  // A success sensor judged three stored episodes (-0.0 is a measurement).
+  history.episodes[3].measured_progress = 0.5;
+  history.episodes[17].measured_progress = -0.0;
+  history.episodes[42].measured_progress = 1.0 / 3.0;
   const RunReport report = MakeRunReport(history, false);
   CHECK(report.aborted_episodes == 2);
+  CHECK(report.sensed_episodes == 3);
+  CHECK(MakeRunReport(MakeHistory("plain"), false).sensed_episodes == 0);
   CHECK(report.name == "drawer-1");
   CHECK(report.kind == "bopt");
   CHECK(report.task == "drawer");

@@ -100,6 +100,7 @@ inline bool SameEpisode(const EpisodeRecord& a, const EpisodeRecord& b) {
   return a.set == b.set && a.owner == b.owner && a.index == b.index && a.seed == b.seed &&
          a.reason == b.reason && a.steps == b.steps &&
          SameBits(a.final_progress, b.final_progress) &&
+         SameBits(a.measured_progress, b.measured_progress) &&
          SameBits(a.duration_seconds, b.duration_seconds) && a.message == b.message &&
          SameBits(a.positions, b.positions);
 }
@@ -201,6 +202,10 @@ inline EpisodeRecord MakeEpisode(EpisodeSet set, int owner, int index, std::uint
                        .reason = index % 2 == 0 ? EpisodeStatus::kSuccess : EpisodeStatus::kHorizon,
                        .steps = 100 + index,
                        .final_progress = 1.0 / (3.0 + index),
+                       // Not measured, -0.0 and an awkward value, in turn.
+                       .measured_progress = index % 3 == 0   ? std::numeric_limits<double>::quiet_NaN()
+                                            : index % 3 == 1 ? -0.0
+                                                             : 1.0 / (5.0 + index),
                        .duration_seconds = 0.1 + 1.0 / 7.0,
                        .message = index % 2 == 0 ? "" : "ran out of time",
                        .positions = index % 2 == 0 ? positions : Eigen::MatrixXd()};
@@ -464,6 +469,9 @@ inline void CheckTrialStoreContract(const TrialStoreFactory& make_store) {
     CHECK(history.episodes[0].positions.cols() == 3);
     CHECK(history.episodes[1].positions.size() == 0);
     CHECK(history.episodes[1].message == "ran out of time");
+    CHECK(std::isnan(history.episodes[0].measured_progress));  // not measured
+    CHECK(std::signbit(history.episodes[1].measured_progress));
+    CHECK(SameBits(history.episodes[2].measured_progress, 1.0 / 7.0));
   }
 
   SECTION("an episode without its owner, or repeated, is refused and changes nothing") {
@@ -507,6 +515,7 @@ inline void CheckTrialStoreContract(const TrialStoreFactory& make_store) {
       record.reason = EpisodeStatus::kAborted;
       record.positions = Eigen::MatrixXd();
       record.final_progress = progress;
+      record.measured_progress = progress / 3.0;
       record.message = why;
       return record;
     };
@@ -527,6 +536,9 @@ inline void CheckTrialStoreContract(const TrialStoreFactory& make_store) {
     }
     CHECK(std::isnan(history.aborted[1].final_progress));
     CHECK(std::signbit(history.aborted[2].final_progress));
+    CHECK(SameBits(history.aborted[0].measured_progress, 0.125 / 3.0));
+    CHECK(std::isnan(history.aborted[1].measured_progress));  // NaN = not measured
+    CHECK(std::signbit(history.aborted[2].measured_progress));
 
     // After the episode's result, an attempt is refused; so is a counted
     // reason, positions, and an attempt without its owner.
@@ -540,6 +552,10 @@ inline void CheckTrialStoreContract(const TrialStoreFactory& make_store) {
     with_positions.positions = Eigen::MatrixXd::Zero(2, 3);
     RequireRefusal({"AddAbortedEpisode", "positions"},
                    [&] { store.AddAbortedEpisode("run", with_positions); });
+    EpisodeRecord infinite = attempts[1];
+    infinite.measured_progress = -std::numeric_limits<double>::infinity();
+    RequireRefusal({"AddAbortedEpisode", "measured_progress = -inf"},
+                   [&] { store.AddAbortedEpisode("run", infinite); });
     EpisodeRecord beyond = attempts[1];
     beyond.index = 2;
     CHECK_THROWS_AS(store.AddAbortedEpisode("run", beyond), InvalidArgument);
@@ -817,6 +833,9 @@ inline void CheckTrialStoreContract(const TrialStoreFactory& make_store) {
         store.AddEpisode("run", episode([&](EpisodeRecord& e) { e.final_progress = progress; }));
       });
     }
+    RequireRefusal({"AddEpisode", "measured_progress = inf", "NaN means not measured"}, [&] {
+      store.AddEpisode("run", episode([&](EpisodeRecord& e) { e.measured_progress = inf; }));
+    });
     for (const double duration : {-0.5, nan, inf}) {
       RequireRefusal({"AddEpisode", "duration_seconds"}, [&] {
         store.AddEpisode("run",

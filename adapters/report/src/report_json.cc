@@ -74,6 +74,7 @@ Json Summary(const RunReport& r) {
   s["evaluations"] = r.evaluations;
   s["evaluations_complete"] = r.evaluations_complete;
   s["aborted_episodes"] = r.aborted_episodes;
+  s["sensed_episodes"] = r.sensed_episodes;
   s["wall_seconds"] = Number(r.wall_seconds);
   return s;
 }

@@ -157,7 +157,7 @@ std::string RenderReportCsv(const std::vector<RunReport>& reports) {
        "incumbent_low", "incumbent_high", "incumbent_update", "episodes_to_80",
        "training_episodes", "training_budget", "trials_complete", "trials_invalid",
        "trials_pending", "evaluations", "evaluations_complete", "wall_seconds", "created_utc",
-       "aborted_episodes"});
+       "aborted_episodes", "sensed_episodes"});
   for (const RunReport& r : reports) {
     const std::optional<SuccessEstimate>& b = r.base;
     const std::optional<IncumbentSummary>& i = r.incumbent;
@@ -175,7 +175,7 @@ std::string RenderReportCsv(const std::vector<RunReport>& reports) {
          std::to_string(r.trials.complete), std::to_string(r.trials.invalid),
          std::to_string(r.trials.pending), std::to_string(r.evaluations),
          std::to_string(r.evaluations_complete), Exact(r.wall_seconds), r.created_utc,
-         std::to_string(r.aborted_episodes)});
+         std::to_string(r.aborted_episodes), std::to_string(r.sensed_episodes)});
   }
   return csv;
 }

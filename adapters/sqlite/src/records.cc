@@ -11,6 +11,12 @@ namespace {
 
 std::string RunLabel(const std::string& name) { return "run '" + name + "'"; }
 
+// The measured_progress column, or NULL (not measured) in a file older than
+// schema 3, which a read-only open reads as it is.
+const char* MeasuredProgressColumn(Connection& db, const std::string& context) {
+  return db.QueryInt("PRAGMA user_version", context) < 3 ? "NULL" : "measured_progress";
+}
+
 }  // namespace
 
 const char* const kSelectRuns =
@@ -114,7 +120,8 @@ void InsertEpisode(Connection& db, std::int64_t run_id, const EpisodeRecord& epi
   Statement insert(db,
                    "INSERT INTO episodes (run, episode_set, owner, idx, seed, reason, steps, "
                    "final_progress, duration_seconds, message, positions_rows, positions_cols, "
-                   "positions) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)");
+                   "positions, measured_progress) VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, "
+                   "?)");
   insert.Bind(1, run_id)
       .Bind(2, std::string(ToString(episode.set)))
       .Bind(3, episode.owner)
@@ -132,6 +139,7 @@ void InsertEpisode(Connection& db, std::int64_t run_id, const EpisodeRecord& epi
   } else {
     insert.Bind(13, EncodeMatrix(episode.positions));
   }
+  insert.BindDouble(14, episode.measured_progress);
   insert.Run(context);
 }
 
@@ -139,8 +147,9 @@ void InsertAbortedEpisode(Connection& db, std::int64_t run_id, const EpisodeReco
                           const std::string& context) {
   Statement insert(db,
                    "INSERT INTO aborted_episodes (run, number, episode_set, owner, idx, seed, "
-                   "steps, final_progress, duration_seconds, message) VALUES (?, (SELECT "
-                   "count(*) FROM aborted_episodes WHERE run = ?), ?, ?, ?, ?, ?, ?, ?, ?)");
+                   "steps, final_progress, duration_seconds, message, measured_progress) VALUES "
+                   "(?, (SELECT count(*) FROM aborted_episodes WHERE run = ?), ?, ?, ?, ?, ?, ?, "
+                   "?, ?, ?)");
   insert.Bind(1, run_id)
       .Bind(2, run_id)
       .Bind(3, std::string(ToString(episode.set)))
@@ -150,7 +159,8 @@ void InsertAbortedEpisode(Connection& db, std::int64_t run_id, const EpisodeReco
       .Bind(7, episode.steps)
       .BindDouble(8, episode.final_progress)
       .BindDouble(9, episode.duration_seconds)
-      .Bind(10, episode.message);
+      .Bind(10, episode.message)
+      .BindDouble(11, episode.measured_progress);
   insert.Run(context);
 }
 
@@ -203,11 +213,13 @@ std::vector<EpisodeRecord> ReadEpisodes(Connection& db, std::int64_t run_id,
                                         const std::string& run, const std::string& context) {
   std::vector<EpisodeRecord> episodes;
   // 'training' sorts after 'evaluation' as text; the port orders training first.
-  Statement rows(db,
-                 "SELECT episode_set, owner, idx, seed, reason, steps, final_progress, "
-                 "duration_seconds, message, positions_rows, positions_cols, positions "
-                 "FROM episodes WHERE run = ? ORDER BY CASE episode_set WHEN 'training' "
-                 "THEN 0 ELSE 1 END, owner, idx");
+  const std::string select =
+      std::string("SELECT episode_set, owner, idx, seed, reason, steps, final_progress, "
+                  "duration_seconds, message, positions_rows, positions_cols, positions, ") +
+      MeasuredProgressColumn(db, context) +
+      " FROM episodes WHERE run = ? ORDER BY CASE episode_set WHEN 'training' THEN 0 ELSE 1 END, "
+      "owner, idx";
+  Statement rows(db, select.c_str());
   rows.Bind(1, run_id);
   while (rows.Step(context)) {
     const std::string set_text = rows.Text(0);
@@ -237,6 +249,7 @@ std::vector<EpisodeRecord> ReadEpisodes(Connection& db, std::int64_t run_id,
                       .reason = read.Status<EpisodeStatus>(4, "reason", EpisodeReasonFromString),
                       .steps = read.Int32(5, "steps"),
                       .final_progress = read.ExactDouble(6, "final_progress"),
+                      .measured_progress = read.ExactDouble(12, "measured_progress"),
                       .duration_seconds = read.ExactDouble(7, "duration_seconds"),
                       .message = read.Text(8, "message"),
                       .positions = std::move(*positions)});
@@ -249,10 +262,11 @@ std::vector<EpisodeRecord> ReadAbortedEpisodes(Connection& db, std::int64_t run_
                                                const std::string& context) {
   std::vector<EpisodeRecord> aborted;
   if (db.QueryInt("PRAGMA user_version", context) < 2) return aborted;  // schema 1 has none
-  Statement rows(db,
-                 "SELECT episode_set, owner, idx, seed, steps, final_progress, "
-                 "duration_seconds, message, number FROM aborted_episodes WHERE run = ? "
-                 "ORDER BY number");
+  const std::string select = std::string("SELECT episode_set, owner, idx, seed, steps, "
+                                         "final_progress, duration_seconds, message, number, ") +
+                             MeasuredProgressColumn(db, context) +
+                             " FROM aborted_episodes WHERE run = ? ORDER BY number";
+  Statement rows(db, select.c_str());
   rows.Bind(1, run_id);
   while (rows.Step(context)) {
     const std::string set_text = rows.Text(0);
@@ -272,6 +286,8 @@ std::vector<EpisodeRecord> ReadAbortedEpisodes(Connection& db, std::int64_t run_
                                     .reason = EpisodeStatus::kAborted,
                                     .steps = read.Int32(4, "steps"),
                                     .final_progress = read.ExactDouble(5, "final_progress"),
+                                    .measured_progress =
+                                        read.ExactDouble(9, "measured_progress"),
                                     .duration_seconds = read.ExactDouble(6, "duration_seconds"),
                                     .message = read.Text(7, "message"),
                                     .positions = {}});

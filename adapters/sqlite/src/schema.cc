@@ -104,11 +104,21 @@ CREATE TABLE aborted_episodes (
 );
 )sql";
 
+// The progress a success sensor measured, beside the environment's own
+// final_progress; NULL = not measured (every row written before version 3).
+constexpr const char* kSchemaV3 = R"sql(
+ALTER TABLE episodes ADD COLUMN measured_progress
+  CHECK (typeof(measured_progress) IN ('real', 'integer', 'null'));
+ALTER TABLE aborted_episodes ADD COLUMN measured_progress
+  CHECK (typeof(measured_progress) IN ('real', 'integer', 'null'));
+)sql";
+
 constexpr Migration kMigrations[] = {
     {"create the runs, run_config, trials, evaluations, episodes, schema_version and run_holders "
      "tables",
      kSchemaV1},
     {"create the aborted_episodes table", kSchemaV2},
+    {"add measured_progress to episodes and aborted_episodes", kSchemaV3},
 };
 
 }  // namespace
