@@ -66,20 +66,28 @@ EpisodeOutcome RunEpisode(Environment& environment, EpisodeController& controlle
   const int horizon = environment.info().horizon;
   if (options.record_trajectory) outcome.trajectory.reserve(static_cast<std::size_t>(horizon) + 2);
 
-  Observation observation = environment.Reset(seed);
   SuccessSensor* const sensor = options.sensor;
   // What the sensor's verdict needs, read before the loop.
   double threshold = 0.0;
   double grace_seconds = 0.0;
   int sample_every = 1;
+  if (sensor != nullptr) {
+    const SuccessSensorInfo& info = sensor->info();
+    std::string why;
+    if (!info.IsValid(&why)) {
+      throw InvalidArgument("RunEpisode: success sensor '" + info.name +
+                            "': invalid SuccessSensorInfo: " + why);
+    }
+    threshold = info.success_threshold;
+    grace_seconds = info.grace_period.count();
+    sample_every = info.sample_every_steps;
+  }
+
+  Observation observation = environment.Reset(seed);
   // Observation time and progress of the latest valid measurement.
   double last_valid_time = 0.0;
   double last_valid_progress = std::numeric_limits<double>::quiet_NaN();
   if (sensor != nullptr) {
-    const SuccessSensorInfo& info = sensor->info();
-    threshold = info.success_threshold;
-    grace_seconds = info.grace_period.count();
-    sample_every = info.sample_every_steps;
     const SuccessMeasurement start = sensor->Start(seed, observation);
     if (!start.valid) {
       // The episode cannot be judged: nothing moves.

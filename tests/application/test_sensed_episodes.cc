@@ -195,6 +195,19 @@ TEST_CASE("A sensor that cannot see aborts the episode", "[application][episodes
   }
 }
 
+TEST_CASE("A sensor whose info is not valid is refused before the reset",
+          "[application][episodes][sensor]") {
+  Bench bench({.horizon = 8}, {}, FakeSensorInfo(0.5, 0.25, 0));
+  try {
+    bench.Run();
+    FAIL("expected InvalidArgument");
+  } catch (const InvalidArgument& e) {
+    CHECK(std::string(e.what()).find("sample_every_steps must be >= 1, got 0") !=
+          std::string::npos);
+  }
+  CHECK(bench.factory.log.resets == 0);
+}
+
 TEST_CASE("The environment's own failures stand without asking the sensor at the end",
           "[application][episodes][sensor]") {
   SECTION("a simulation error") {

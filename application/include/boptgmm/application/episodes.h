@@ -112,6 +112,8 @@ struct EpisodeOptions {
 /// without a sensor.
 /// @throws whatever Environment::Reset throws (ExternalError subclasses),
 ///         and SensorUnavailable from the sensor's Start or Finish.
+/// @throws InvalidArgument when the sensor's info() is not valid
+///         (SuccessSensorInfo::IsValid), before the reset.
 EpisodeOutcome RunEpisode(Environment& environment, EpisodeController& controller,
                           std::uint64_t seed, const EpisodeOptions& options = {});
 
