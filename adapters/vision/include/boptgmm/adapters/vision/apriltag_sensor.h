@@ -70,6 +70,11 @@ struct CameraSourceConfig {
   std::string fourcc;
   /// Nominal rate of a folder of images (frame time = index / rate).
   double images_fps = 30.0;
+  /// How the live sensor replays a recording (video file or folder):
+  /// false = as fast as detection goes, no frame dropped; true = at the
+  /// recording's own frame times, as a live camera would deliver it, dropping
+  /// the frames detection cannot keep up with. A V4L2 device is always live.
+  bool paced = false;
 
   bool IsValid(std::string* error) const;
 };

@@ -1,0 +1,26 @@
+#pragma once
+// Helpers shared by the vision adapter's I/O files (camera sources,
+// calibration, the monitor): listing a folder of images and turning an
+// OpenCV image into the port's grey CameraFrame. OpenCV stays in src/.
+
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "boptgmm/application/ports/camera.h"
+
+namespace boptgmm::vision {
+
+// The image files (.png .jpg .jpeg .pgm .bmp, any case) directly in
+// `folder`, sorted by file name. @throws SensorUnavailable naming the folder
+// when it does not exist or cannot be read.
+std::vector<std::filesystem::path> ListImageFiles(const std::string& folder);
+
+// Writes `image` (8-bit grey, BGR or BGRA) as grey into frame->gray, reusing
+// its buffer, and sets width and height. @throws SensorUnavailable for
+// another depth or channel count (`what` names the image).
+void StoreGray(const cv::Mat& image, const std::string& what, CameraFrame* frame);
+
+}  // namespace boptgmm::vision
