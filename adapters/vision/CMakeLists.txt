@@ -6,6 +6,7 @@ add_library(boptgmm_adapter_vision
   # detection, pose, measurement
   src/tag_measurer.cc
   src/tag_image.cc
+  src/sensor_config_checks.cc
   # cameras, calibration, configuration, the sensors and the tooling
   src/camera_sources.cc
   src/calibration.cc
@@ -20,3 +21,7 @@ target_link_libraries(boptgmm_adapter_vision PUBLIC boptgmm::application
                               BoptOpenCV::calib3d BoptOpenCV::videoio BoptOpenCV::imgcodecs
                               BoptOpenCV::imgproc BoptOpenCV::core nlohmann_json::nlohmann_json)
 boptgmm_layer_options(boptgmm_adapter_vision)
+# tests reach the per-frame core (src/tag_measurer.h) through this target.
+add_library(boptgmm_vision_internal INTERFACE)
+target_include_directories(boptgmm_vision_internal INTERFACE ${CMAKE_CURRENT_SOURCE_DIR}/src)
+target_link_libraries(boptgmm_vision_internal INTERFACE boptgmm::adapter_vision)
