@@ -22,3 +22,10 @@ add_dependencies(test_adapters_dds bopt-gmm-simbot)
 boptgmm_add_test(test_adapters_dds_contract SOURCES test_dds_contract.cc
   LIBS boptgmm::adapter_dds boptgmm_dds_internal boptgmm::adapter_mujoco boptgmm::infrastructure
   boptgmm_allocation_counter)
+# The vision adapter's I/O and sensors (engineer C): camera sources,
+# calibration files and chessboard calibration, the sensor config file, the
+# live and scene AprilTag sensors, the monitor.
+find_package(BoptOpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d)
+boptgmm_add_test(test_adapters_vision_io SOURCES vision/test_vision_io.cc
+  LIBS boptgmm::adapter_vision BoptOpenCV::calib3d BoptOpenCV::videoio BoptOpenCV::imgcodecs
+  BoptOpenCV::imgproc BoptOpenCV::core)

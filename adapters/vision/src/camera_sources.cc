@@ -177,7 +177,10 @@ class VideoFileSource final : public CameraSource {
     if (!std::filesystem::is_regular_file(path_, ec)) {
       throw SensorUnavailable("video file '" + path_ + "' does not exist or is not a file");
     }
-    if (!capture_.open(path_, cv::CAP_ANY) || !capture_.isOpened()) {
+    // FFmpeg first (it reads the common containers and gives presentation
+    // times); any other backend OpenCV has otherwise.
+    const bool opened = capture_.open(path_, cv::CAP_FFMPEG) || capture_.open(path_, cv::CAP_ANY);
+    if (!opened || !capture_.isOpened()) {
       throw SensorUnavailable("video file '" + path_ + "' cannot be opened (not a video OpenCV can decode)");
     }
     fps_ = capture_.get(cv::CAP_PROP_FPS);

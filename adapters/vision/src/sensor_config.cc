@@ -145,8 +145,9 @@ AprilTagSensorConfig LoadSensorConfig(const std::string& path) {
     reader.Optional(camera, where, "images_fps",
                     [&](const Json& v, const std::string& f) { c.images_fps = reader.Number(v, f); });
     reader.Optional(camera, where, "paced", [&](const Json& v, const std::string& f) { c.paced = reader.Boolean(v, f); });
+    // The struct's own check names the field ("camera.fps ...").
     std::string why;
-    if (!c.IsValid(&why)) reader.Fail(where, why);
+    if (!c.IsValid(&why)) reader.Fail("", why);
   });
   bool calibrated = false;
   reader.Optional(root, "", "calibration", [&](const Json& v, const std::string& f) {
@@ -217,7 +218,7 @@ AprilTagSensorConfig LoadSensorConfig(const std::string& path) {
     reader.Optional(detector, where, "min_decision_margin",
                     [&](const Json& v, const std::string& f) { d.min_decision_margin = reader.Number(v, f); });
     std::string why;
-    if (!d.IsValid(&why)) reader.Fail(where, why);
+    if (!d.IsValid(&why)) reader.Fail("", why);
   });
   reader.Optional(root, "", "max_tag_distance",
                   [&](const Json& v, const std::string& f) { config.max_tag_distance = reader.Number(v, f); });
