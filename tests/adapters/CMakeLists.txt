@@ -29,3 +29,6 @@ find_package(BoptOpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs videoio c
 boptgmm_add_test(test_adapters_vision_io SOURCES vision/test_vision_io.cc
   LIBS boptgmm::adapter_vision BoptOpenCV::calib3d BoptOpenCV::videoio BoptOpenCV::imgcodecs
   BoptOpenCV::imgproc BoptOpenCV::core)
+boptgmm_add_test(test_adapters_vision_sensor SOURCES vision/test_apriltag_sensor.cc
+  LIBS boptgmm_vision_internal boptgmm_allocation_counter BoptOpenCV::calib3d BoptOpenCV::videoio BoptOpenCV::imgcodecs
+  BoptOpenCV::imgproc BoptOpenCV::core)

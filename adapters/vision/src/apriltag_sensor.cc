@@ -362,8 +362,11 @@ class LiveTagSensor final : public SuccessSensor {
       std::partial_sort(scratch_.begin(), scratch_.begin() + n, scratch_.begin() + static_cast<long>(ring_count_),
                         [](const MeasuredFrame& a, const MeasuredFrame& b) { return a.sequence > b.sequence; });
       std::reverse(scratch_.begin(), scratch_.begin() + n);
-      // An ended recording is judged by its frames, not by the wall clock.
-      if (n > 0 && (!ended_ || failed_)) {
+      // A failed camera delivers no more frames: its samples are stale at
+      // once. An ended recording is judged by its frames, not by the wall
+      // clock.
+      stale = failed_;
+      if (n > 0 && !ended_ && !failed_) {
         const double age = std::chrono::duration<double>(SteadyClock::now() - scratch_[static_cast<std::size_t>(n - 1)].captured).count();
         stale = age > config_.max_frame_age_seconds;
       }
@@ -394,7 +397,10 @@ class LiveTagSensor final : public SuccessSensor {
   }
 
   std::string DoExplain(const SuccessMeasurement& measurement) const override {
-    return ExplainMeasurement(config_, measurement);
+    std::string text = ExplainMeasurement(config_, measurement);
+    std::lock_guard<std::mutex> lock(mutex_);
+    if (!measurement.valid && failed_) text += "; the camera failed: " + failure_;
+    return text;
   }
   const SuccessSensorInfo& DoInfo() const override { return info_; }
 
