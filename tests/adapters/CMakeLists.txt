@@ -29,6 +29,12 @@ find_package(BoptOpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs videoio c
 boptgmm_add_test(test_adapters_vision_io SOURCES vision/test_vision_io.cc
   LIBS boptgmm::adapter_vision BoptOpenCV::calib3d BoptOpenCV::videoio BoptOpenCV::imgcodecs
   BoptOpenCV::imgproc BoptOpenCV::core)
-boptgmm_add_test(test_adapters_vision_sensor SOURCES vision/test_apriltag_sensor.cc
+# The SuccessSensor contract suite joins it once its header is in the tree
+# (engineer A's branch).
+set(_vision_sensor_sources vision/test_apriltag_sensor.cc)
+if(EXISTS ${PROJECT_SOURCE_DIR}/tests/contracts/success_sensor_contract.h)
+  list(APPEND _vision_sensor_sources vision/test_vision_contract.cc)
+endif()
+boptgmm_add_test(test_adapters_vision_sensor SOURCES ${_vision_sensor_sources}
   LIBS boptgmm_vision_internal boptgmm_allocation_counter BoptOpenCV::calib3d BoptOpenCV::videoio BoptOpenCV::imgcodecs
   BoptOpenCV::imgproc BoptOpenCV::core)
