@@ -159,6 +159,20 @@ TEST_CASE("The scene sensor never reports a success it cannot see", "[adapters][
   }
 }
 
+TEST_CASE("Start's reference is its median frame: outlier frames do not shift it", "[adapters][vision]") {
+  // Start's first and last frames show the moving tag 2 and 3 cm off.
+  const auto sensor = SceneFactory([](const Observation&, int index, Scene* s) {
+                        if (index == 0) s->displacement += 0.02;
+                        if (index == 4) s->displacement += 0.03;
+                      })->Create(0);
+  const SuccessMeasurement reference = sensor->Start(5, At(0.0));
+  REQUIRE(reference.valid);
+  CHECK(std::abs(reference.progress) < 1e-3);
+  const SuccessMeasurement end = sensor->Finish(At(0.05, 1.0));
+  REQUIRE(end.valid);
+  CHECK(end.progress == Approx(0.05).margin(2e-3));
+}
+
 TEST_CASE("A tag hidden in one frame invalidates the samples whose window holds it", "[adapters][vision]") {
   // Frame 6 (the second sample) hides the moving tag.
   const auto sensor = SceneFactory([](const Observation&, int index, Scene* s) {
