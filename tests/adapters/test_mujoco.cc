@@ -166,6 +166,38 @@ TEST_CASE("Success fires at the threshold and not before", "[adapters][mujoco]")
   }
 }
 
+TEST_CASE("With end_on_success off the episode runs on past the threshold", "[adapters][mujoco]") {
+  for (const std::string& task : MujocoTaskNames()) {
+    INFO("task " << task);
+    const MujocoTaskParameters parameters = DefaultTaskParameters(task);
+    auto demonstrator = MakeScriptedDemonstrator(parameters);
+    const EpisodeOutcome ended =
+        RunEpisode(*FactoryFor(task)->Create(), *demonstrator, 21, {.record_trajectory = true});
+    REQUIRE(ended.reason == EpisodeStatus::kSuccess);
+
+    MujocoEnvironmentConfig config;
+    config.task = parameters;
+    config.end_on_success = false;
+    auto environment = MakeMujocoEnvironmentFactory(config)->Create();
+    const EpisodeOutcome on = RunEpisode(*environment, *demonstrator, 21, {.record_trajectory = true});
+    CHECK(on.reason != EpisodeStatus::kSuccess);
+    CHECK((on.reason == EpisodeStatus::kHorizon || on.reason == EpisodeStatus::kLeftWorkspace));
+    if (on.reason == EpisodeStatus::kHorizon) CHECK(on.steps == 600);
+    REQUIRE(on.steps > ended.steps);
+    // The same episode up to the step that ended the first one, bit for bit;
+    // the joint is at the threshold there and keeps moving afterwards.
+    for (int i = 0; i <= ended.steps; ++i) {
+      const Observation& a = ended.trajectory[static_cast<std::size_t>(i)].observation;
+      const Observation& b = on.trajectory[static_cast<std::size_t>(i)].observation;
+      REQUIRE(a.object_joint == b.object_joint);
+      REQUIRE(a.p_world_ee == b.p_world_ee);
+    }
+    CHECK(on.trajectory[static_cast<std::size_t>(ended.steps)].observation.object_joint >=
+          parameters.success_threshold);
+    CHECK(on.steps >= ended.steps + 30);
+  }
+}
+
 TEST_CASE("Randomisation covers the task's ranges", "[adapters][mujoco]") {
   for (const std::string& task : MujocoTaskNames()) {
     INFO("task " << task);

@@ -138,8 +138,13 @@ std::shared_ptr<const LoadedModel> LoadModel(const std::string& path,
 class MujocoEnvironment final : public Environment {
  public:
   MujocoEnvironment(std::shared_ptr<const LoadedModel> loaded, const MujocoTaskParameters& task,
-                    const MujocoControllerParameters& controller, const EnvironmentInfo& info)
-      : loaded_(std::move(loaded)), task_(task), controller_(controller), info_(info) {
+                    const MujocoControllerParameters& controller, bool end_on_success,
+                    const EnvironmentInfo& info)
+      : loaded_(std::move(loaded)),
+        task_(task),
+        controller_(controller),
+        end_on_success_(end_on_success),
+        info_(info) {
     data_ = GuardedMakeData(loaded_->model);
     if (data_ == nullptr) {
       throw SimulationModelError("cannot allocate MuJoCo data for '" + loaded_->path +
@@ -218,7 +223,7 @@ class MujocoEnvironment final : public Environment {
     }
     ++steps_;
     last_ = Observe();
-    if (last_.object_joint >= task_.success_threshold) {
+    if (end_on_success_ && last_.object_joint >= task_.success_threshold) {
       status_ = EpisodeStatus::kSuccess;
     } else if (!InWorkspace(last_.p_object_ee)) {
       status_ = EpisodeStatus::kLeftWorkspace;
@@ -294,6 +299,7 @@ class MujocoEnvironment final : public Environment {
   std::shared_ptr<const LoadedModel> loaded_;
   MujocoTaskParameters task_;
   MujocoControllerParameters controller_;
+  bool end_on_success_ = true;
   EnvironmentInfo info_;
   mjData* data_ = nullptr;
   double period_ = 1.0 / 30.0;
@@ -310,7 +316,7 @@ class MujocoEnvironment final : public Environment {
 class MujocoEnvironmentFactory final : public EnvironmentFactory {
  public:
   explicit MujocoEnvironmentFactory(const MujocoEnvironmentConfig& config)
-      : task_(config.task), controller_(config.controller) {
+      : task_(config.task), controller_(config.controller), end_on_success_(config.end_on_success) {
     std::string error;
     if (!task_.IsValid(&error)) throw InvalidArgument("MuJoCo task parameters: " + error);
     if (!controller_.IsValid(&error)) throw InvalidArgument("MuJoCo controller parameters: " + error);
@@ -329,12 +335,13 @@ class MujocoEnvironmentFactory final : public EnvironmentFactory {
 
  private:
   std::unique_ptr<Environment> DoCreate() const override {
-    return std::make_unique<MujocoEnvironment>(loaded_, task_, controller_, info_);
+    return std::make_unique<MujocoEnvironment>(loaded_, task_, controller_, end_on_success_, info_);
   }
   const EnvironmentInfo& DoInfo() const override { return info_; }
 
   MujocoTaskParameters task_;
   MujocoControllerParameters controller_;
+  bool end_on_success_ = true;
   EnvironmentInfo info_;
   std::shared_ptr<const LoadedModel> loaded_;
 };
