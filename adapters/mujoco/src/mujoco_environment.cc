@@ -12,6 +12,7 @@
 #include "boptgmm/adapters/mujoco/mujoco_tasks.h"
 #include "boptgmm/domain/random.h"
 #include "mujoco_guard.h"
+#include "mujoco_model.h"
 
 #ifndef BOPTGMM_MUJOCO_MODEL_DIR
 #error "BOPTGMM_MUJOCO_MODEL_DIR must name the directory of the shipped MJCF models"
@@ -27,33 +28,11 @@ using mujoco_internal::GuardedForward;
 using mujoco_internal::GuardedMakeData;
 using mujoco_internal::GuardedReset;
 using mujoco_internal::GuardedStep;
+using mujoco_internal::LoadedModel;
 
 double Draw(RandomEngine& rng, const UniformRange& range) {
   return range.low + (range.high - range.low) * UniformUnit(rng);
 }
-
-// The immutable model and the indices the environment needs, shared by every
-// environment of one factory (MuJoCo allows one mjModel across threads).
-struct LoadedModel {
-  mjModel* model = nullptr;
-  std::string path;
-  int object_mocap = -1;
-  std::array<int, 3> ee_qpos{};
-  std::array<int, 3> ee_actuator{};
-  int object_qpos = -1;
-  int object_dof = -1;
-  int handle_qpos = -1;  // -1 when the model has no handle_joint
-  int force_adr = -1;
-  int torque_adr = -1;
-  int substeps = 0;
-
-  LoadedModel() = default;
-  LoadedModel(const LoadedModel&) = delete;
-  LoadedModel& operator=(const LoadedModel&) = delete;
-  ~LoadedModel() {
-    if (model != nullptr) mj_deleteModel(model);
-  }
-};
 
 int RequireId(const LoadedModel& loaded, int type, const char* name, const char* what) {
   const int id = mj_name2id(loaded.model, type, name);
@@ -63,6 +42,10 @@ int RequireId(const LoadedModel& loaded, int type, const char* name, const char*
   }
   return id;
 }
+
+}  // namespace
+
+namespace mujoco_internal {
 
 std::shared_ptr<const LoadedModel> LoadModel(const std::string& path,
                                              const MujocoTaskParameters& task,
@@ -135,6 +118,38 @@ std::shared_ptr<const LoadedModel> LoadModel(const std::string& path,
   return loaded;
 }
 
+std::string ModelPathOf(const MujocoEnvironmentConfig& config) {
+  if (!config.model_path.empty()) return config.model_path;
+  return (std::filesystem::path(MujocoModelDirectory()) / config.task.model_file).string();
+}
+
+EpisodeScene DrawEpisodeScene(const MujocoTaskParameters& task, std::uint64_t episode_seed) {
+  RandomEngine rng(episode_seed);
+  EpisodeScene scene;
+  scene.p_world_object =
+      Eigen::Vector3d(Draw(rng, task.object_x), Draw(rng, task.object_y), task.object_z);
+  scene.yaw = Draw(rng, task.object_yaw);
+  scene.p_world_ee_start =
+      Eigen::Vector3d(Draw(rng, task.start_x), Draw(rng, task.start_y), Draw(rng, task.start_z));
+  return scene;
+}
+
+void PlaceObject(const LoadedModel& loaded, const EpisodeScene& scene, mjData* data) {
+  const int mocap = loaded.object_mocap;
+  for (int i = 0; i < 3; ++i) data->mocap_pos[3 * mocap + i] = scene.p_world_object(i);
+  data->mocap_quat[4 * mocap + 0] = std::cos(0.5 * scene.yaw);
+  data->mocap_quat[4 * mocap + 1] = 0.0;
+  data->mocap_quat[4 * mocap + 2] = 0.0;
+  data->mocap_quat[4 * mocap + 3] = std::sin(0.5 * scene.yaw);
+}
+
+}  // namespace mujoco_internal
+
+namespace {
+
+using mujoco_internal::DrawEpisodeScene;
+using mujoco_internal::LoadModel;
+
 class MujocoEnvironment final : public Environment {
  public:
   MujocoEnvironment(std::shared_ptr<const LoadedModel> loaded, const MujocoTaskParameters& task,
@@ -162,22 +177,11 @@ class MujocoEnvironment final : public Environment {
       throw SimulationModelError(std::string("MuJoCo reset failed: ") +
                                  mujoco_internal::LastErrorMessage());
     }
-    // The draw order is part of the task definition: changing it changes
-    // every episode of a seed.
-    RandomEngine rng(episode_seed);
-    p_world_object_ = Eigen::Vector3d(Draw(rng, task_.object_x), Draw(rng, task_.object_y),
-                                      task_.object_z);
-    const double yaw = Draw(rng, task_.object_yaw);
-    const Eigen::Vector3d start(Draw(rng, task_.start_x), Draw(rng, task_.start_y),
-                                Draw(rng, task_.start_z));
-    R_world_object_ = Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
-
-    const int mocap = loaded_->object_mocap;
-    for (int i = 0; i < 3; ++i) data_->mocap_pos[3 * mocap + i] = p_world_object_(i);
-    data_->mocap_quat[4 * mocap + 0] = std::cos(0.5 * yaw);
-    data_->mocap_quat[4 * mocap + 1] = 0.0;
-    data_->mocap_quat[4 * mocap + 2] = 0.0;
-    data_->mocap_quat[4 * mocap + 3] = std::sin(0.5 * yaw);
+    const mujoco_internal::EpisodeScene scene = DrawEpisodeScene(task_, episode_seed);
+    p_world_object_ = scene.p_world_object;
+    const Eigen::Vector3d start = scene.p_world_ee_start;
+    R_world_object_ = Eigen::AngleAxisd(scene.yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+    mujoco_internal::PlaceObject(*loaded_, scene, data_);
     for (int i = 0; i < 3; ++i) {
       data_->qpos[loaded_->ee_qpos[static_cast<std::size_t>(i)]] = start(i);
       data_->ctrl[loaded_->ee_actuator[static_cast<std::size_t>(i)]] = start(i);
@@ -320,11 +324,7 @@ class MujocoEnvironmentFactory final : public EnvironmentFactory {
     std::string error;
     if (!task_.IsValid(&error)) throw InvalidArgument("MuJoCo task parameters: " + error);
     if (!controller_.IsValid(&error)) throw InvalidArgument("MuJoCo controller parameters: " + error);
-    const std::string path = config.model_path.empty()
-                                 ? (std::filesystem::path(MujocoModelDirectory()) / task_.model_file)
-                                       .string()
-                                 : config.model_path;
-    loaded_ = LoadModel(path, task_, controller_);
+    loaded_ = LoadModel(mujoco_internal::ModelPathOf(config), task_, controller_);
     info_.name = task_.name;
     info_.horizon = controller_.horizon;
     info_.control_period = std::chrono::duration<double>(1.0 / controller_.control_rate_hz);
