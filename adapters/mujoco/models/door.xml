@@ -26,14 +26,42 @@
     <joint armature="0.001"/>
     <!-- The geoms' combined friction (max of both), as dynamic contacts had. -->
     <pair friction="0.1 0.1 0.005 0.0001 0.0001"/>
+    <!-- Visual only (the AprilTags of the scene camera and their mounts): in
+         no <pair>, contype = conaffinity = 0 and massless, so they take no
+         part in the simulation. -->
+    <default class="tag">
+      <geom type="box" contype="0" conaffinity="0" group="1" mass="0"/>
+    </default>
+    <default class="mount">
+      <geom type="box" contype="0" conaffinity="0" group="1" mass="0" rgba="0.6 0.6 0.7 1"/>
+    </default>
   </default>
+  <!-- The tags' pixels: placeholders that the scene camera overwrites with the
+       configured 10 x 10 tag36h11 images (16 x 16 texels per tag pixel). -->
+  <asset>
+    <texture name="static_tag" type="2d" builtin="flat" width="160" height="160" rgb1="1 1 1"/>
+    <texture name="moving_tag" type="2d" builtin="flat" width="160" height="160" rgb1="1 1 1"/>
+    <material name="static_tag" texture="static_tag" specular="0" shininess="0" reflectance="0" emission="0.5"/>
+    <material name="moving_tag" texture="moving_tag" specular="0" shininess="0" reflectance="0" emission="0.5"/>
+  </asset>
   <worldbody>
+    <!-- The scene camera: fixed, 0.75 m from the tags, 25 deg above them and
+         25 deg towards the hinge (the opening leaf turns towards it). -->
+    <camera name="sensor_camera" mode="fixed" fovy="45" pos="-0.0910 0.3673 0.7670"
+            xyaxes="-0.422618 -0.906308 0 0.383022 -0.178606 0.906308"/>
     <body name="object" mocap="true" pos="0.525 0 0.2">
+      <!-- A lintel over the door carries the static tag; the moving one is on
+           the leaf above the lever. Both face the robot (-x) when closed. -->
+      <geom class="mount" name="lintel" pos="0.015 0.08 0.32" size="0.015 0.24 0.06"/>
+      <geom class="tag" name="static_tag" material="static_tag" pos="-0.0005 0.08 0.32" size="0.05 0.05 0.0005"
+            xyaxes="0 -1 0 0 0 1"/>
       <geom class="object" name="jamb" type="box" pos="0.015 -0.135 0" size="0.015 0.025 0.25"/>
       <body name="door" pos="0.01 0.3 0">
         <joint name="object_joint" type="hinge" axis="0 0 -1" range="0 1.6" damping="0.3"/>
         <geom class="object" name="door" type="box" pos="0 -0.2 0" size="0.01 0.2 0.25" mass="1.5"/>
         <geom class="object" name="post" type="box" pos="-0.035 -0.3 0" size="0.025 0.008 0.008" mass="0.02"/>
+        <geom class="tag" name="moving_tag" material="moving_tag" pos="-0.0105 -0.22 0.185" size="0.05 0.05 0.0005"
+              xyaxes="0 -1 0 0 0 1"/>
         <body name="handle" pos="-0.06 -0.3 0">
           <joint name="handle_joint" type="hinge" axis="-1 0 0" range="0 0.6" stiffness="3" damping="0.05"/>
           <geom class="object" name="lever" type="box" pos="0.01 0.06 0" size="0.015 0.06 0.008" mass="0.05"/>

@@ -22,9 +22,36 @@
     <joint armature="0.001"/>
     <!-- The geoms' combined friction (max of both), as dynamic contacts had. -->
     <pair friction="0.1 0.1 0.005 0.0001 0.0001"/>
+    <!-- Visual only (the AprilTags of the scene camera and their mounts): in
+         no <pair>, contype = conaffinity = 0 and massless, so they take no
+         part in the simulation. -->
+    <default class="tag">
+      <geom type="box" contype="0" conaffinity="0" group="1" mass="0"/>
+    </default>
+    <default class="mount">
+      <geom type="box" contype="0" conaffinity="0" group="1" mass="0" rgba="0.6 0.6 0.7 1"/>
+    </default>
   </default>
+  <!-- The tags' pixels: placeholders that the scene camera overwrites with the
+       configured 10 x 10 tag36h11 images (16 x 16 texels per tag pixel). -->
+  <asset>
+    <texture name="static_tag" type="2d" builtin="flat" width="160" height="160" rgb1="1 1 1"/>
+    <texture name="moving_tag" type="2d" builtin="flat" width="160" height="160" rgb1="1 1 1"/>
+    <material name="static_tag" texture="static_tag" specular="0" shininess="0" reflectance="0" emission="0.5"/>
+    <material name="moving_tag" texture="moving_tag" specular="0" shininess="0" reflectance="0" emission="0.5"/>
+  </asset>
   <worldbody>
+    <!-- The scene camera: fixed, 0.65 m from the tags, 25 deg above them and
+         25 deg to the drawer's right. -->
+    <camera name="sensor_camera" mode="fixed" fovy="45" pos="-0.0089 -0.3570 0.5347"
+            xyaxes="0.422618 -0.906308 0 0.383022 0.178606 0.906308"/>
     <body name="object" mocap="true" pos="0.525 0 0.2">
+      <!-- Tags facing the robot (-x): the static one on the cabinet front above
+           the drawer (its mount overhangs the top), the moving one on the
+           drawer front beside the handle. -->
+      <geom class="mount" name="tag_mount" pos="0.05 -0.108 0.125" size="0.002 0.042 0.042"/>
+      <geom class="tag" name="static_tag" material="static_tag" pos="0.0475 -0.108 0.125" size="0.04 0.04 0.0005"
+            xyaxes="0 -1 0 0 0 1"/>
       <geom class="object" name="cabinet" type="box" pos="0.248 0 0" size="0.2 0.2 0.15"/>
       <body name="drawer">
         <joint name="object_joint" type="slide" axis="-1 0 0" range="0 0.3" damping="5" frictionloss="3"/>
@@ -32,6 +59,8 @@
         <geom class="object" name="handle" type="capsule" fromto="0 -0.06 0 0 0.06 0" size="0.008" mass="0.1"/>
         <geom class="object" name="post_left" type="box" pos="0.019 0.06 0" size="0.019 0.006 0.006" mass="0.02"/>
         <geom class="object" name="post_right" type="box" pos="0.019 -0.06 0" size="0.019 0.006 0.006" mass="0.02"/>
+        <geom class="tag" name="moving_tag" material="moving_tag" pos="0.0375 -0.108 0" size="0.04 0.04 0.0005"
+              xyaxes="0 -1 0 0 0 1"/>
       </body>
     </body>
     <body name="ee" pos="0 0 0">

@@ -22,14 +22,40 @@
     <joint armature="0.001"/>
     <!-- The geoms' combined friction (max of both), as dynamic contacts had. -->
     <pair friction="0.1 0.1 0.005 0.0001 0.0001"/>
+    <!-- Visual only (the AprilTags of the scene camera and their mounts): in
+         no <pair>, contype = conaffinity = 0 and massless, so they take no
+         part in the simulation. -->
+    <default class="tag">
+      <geom type="box" contype="0" conaffinity="0" group="1" mass="0"/>
+    </default>
+    <default class="mount">
+      <geom type="box" contype="0" conaffinity="0" group="1" mass="0" rgba="0.6 0.6 0.7 1"/>
+    </default>
   </default>
+  <!-- The tags' pixels: placeholders that the scene camera overwrites with the
+       configured 10 x 10 tag36h11 images (16 x 16 texels per tag pixel). -->
+  <asset>
+    <texture name="static_tag" type="2d" builtin="flat" width="160" height="160" rgb1="1 1 1"/>
+    <texture name="moving_tag" type="2d" builtin="flat" width="160" height="160" rgb1="1 1 1"/>
+    <material name="static_tag" texture="static_tag" specular="0" shininess="0" reflectance="0" emission="0.5"/>
+    <material name="moving_tag" texture="moving_tag" specular="0" shininess="0" reflectance="0" emission="0.5"/>
+  </asset>
   <worldbody>
+    <!-- The scene camera: fixed, 0.75 m from the tags, looking down at 55 deg
+         from the robot's left front. -->
+    <camera name="sensor_camera" mode="fixed" fovy="45" pos="0.0208 -0.4742 0.8094"
+            xyaxes="0.707107 -0.707107 0 0.579228 0.579228 0.573576"/>
     <body name="object" mocap="true" pos="0.325 0 0.2">
+      <!-- Tags facing up (+z): the static one on a flange of the frame beside
+           the panel, the moving one on the panel behind the handle. -->
+      <geom class="mount" name="tag_mount" pos="0 -0.255 -0.02" size="0.06 0.055 0.01"/>
+      <geom class="tag" name="static_tag" material="static_tag" pos="0 -0.255 -0.0095" size="0.05 0.05 0.0005"/>
       <geom class="object" name="base" type="box" pos="0.05 0 -0.02" size="0.25 0.2 0.01"/>
       <body name="panel">
         <joint name="object_joint" type="slide" axis="1 0 0" range="0 0.25" damping="5" frictionloss="3"/>
         <geom class="object" name="panel" type="box" pos="-0.05 0 -0.005" size="0.1 0.15 0.005" mass="1"/>
         <geom class="object" name="handle" type="box" pos="0 0 0.04" size="0.01 0.12 0.04" mass="0.2"/>
+        <geom class="tag" name="moving_tag" material="moving_tag" pos="-0.098 -0.075 0.0005" size="0.05 0.05 0.0005"/>
       </body>
     </body>
     <body name="ee" pos="0 0 0">
