@@ -22,3 +22,8 @@ add_dependencies(test_adapters_dds bopt-gmm-simbot)
 boptgmm_add_test(test_adapters_dds_contract SOURCES test_dds_contract.cc
   LIBS boptgmm::adapter_dds boptgmm_dds_internal boptgmm::adapter_mujoco boptgmm::infrastructure
   boptgmm_allocation_counter)
+# The MuJoCo scene camera (EGL, headless); the suite reads the models'
+# geometry with MuJoCo itself.
+find_package(mujoco 2.2 REQUIRED)
+boptgmm_add_test(test_adapters_scene_camera SOURCES test_scene_camera.cc
+  LIBS boptgmm::adapter_mujoco boptgmm::infrastructure mujoco::mujoco)

@@ -43,8 +43,8 @@
   <worldbody>
     <!-- The scene camera: fixed, 0.65 m from the tags, 25 deg above them and
          25 deg to the drawer's right. -->
-    <camera name="sensor_camera" mode="fixed" fovy="45" pos="-0.0089 -0.3570 0.5347"
-            xyaxes="0.422618 -0.906308 0 0.383022 0.178606 0.906308"/>
+    <camera name="sensor_camera" mode="fixed" fovy="45" pos="-0.0443 -0.3455 0.4970"
+            xyaxes="0.422618 -0.906308 0.000000 0.383022 0.178606 0.906308"/>
     <body name="object" mocap="true" pos="0.525 0 0.2">
       <!-- Tags facing the robot (-x): the static one on the cabinet front above
            the drawer (its mount overhangs the top), the moving one on the

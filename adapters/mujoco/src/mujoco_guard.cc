@@ -86,4 +86,8 @@ mjData* GuardedMakeData(const mjModel* model) noexcept {
   return data;
 }
 
+bool GuardedCall(void (*call)(void* context), void* context) noexcept {
+  return RunGuarded([&] { call(context); });
+}
+
 }  // namespace boptgmm::mujoco_internal

@@ -28,5 +28,8 @@ bool GuardedForward(const mjModel* model, mjData* data) noexcept;
 bool GuardedReset(const mjModel* model, mjData* data) noexcept;
 /// mj_makeData; nullptr on a MuJoCo error.
 mjData* GuardedMakeData(const mjModel* model) noexcept;
+/// call(context) for any other MuJoCo call (the renderer's); false on a
+/// MuJoCo error. `call` must hold no C++ objects with destructors.
+bool GuardedCall(void (*call)(void* context), void* context) noexcept;
 
 }  // namespace boptgmm::mujoco_internal
