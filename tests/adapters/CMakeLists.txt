@@ -29,12 +29,13 @@ find_package(BoptOpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs videoio c
 boptgmm_add_test(test_adapters_vision_io SOURCES vision/test_vision_io.cc
   LIBS boptgmm::adapter_vision BoptOpenCV::calib3d BoptOpenCV::videoio BoptOpenCV::imgcodecs
   BoptOpenCV::imgproc BoptOpenCV::core)
-# The SuccessSensor contract suite joins it once its header is in the tree
-# (engineer A's branch).
-set(_vision_sensor_sources vision/test_apriltag_sensor.cc)
-if(EXISTS ${PROJECT_SOURCE_DIR}/tests/contracts/success_sensor_contract.h)
-  list(APPEND _vision_sensor_sources vision/test_vision_contract.cc)
-endif()
-boptgmm_add_test(test_adapters_vision_sensor SOURCES ${_vision_sensor_sources}
+# With the SuccessSensor contract run against the scene and the live sensor.
+boptgmm_add_test(test_adapters_vision_sensor
+  SOURCES vision/test_apriltag_sensor.cc vision/test_vision_contract.cc
   LIBS boptgmm_vision_internal boptgmm_allocation_counter BoptOpenCV::calib3d BoptOpenCV::videoio BoptOpenCV::imgcodecs
   BoptOpenCV::imgproc BoptOpenCV::core)
+# The MuJoCo scene camera (EGL, headless); the suite reads the models'
+# geometry with MuJoCo itself.
+find_package(mujoco 2.2 REQUIRED)
+boptgmm_add_test(test_adapters_scene_camera SOURCES test_scene_camera.cc
+  LIBS boptgmm::adapter_mujoco boptgmm::infrastructure mujoco::mujoco)
