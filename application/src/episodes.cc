@@ -69,6 +69,7 @@ EpisodeOutcome RunEpisode(Environment& environment, EpisodeController& controlle
   SuccessSensor* const sensor = options.sensor;
   // What the sensor's verdict needs, read before the loop.
   double threshold = 0.0;
+  double stop_at = 0.0;  // the threshold plus the stop margin
   double grace_seconds = 0.0;
   int sample_every = 1;
   if (sensor != nullptr) {
@@ -79,6 +80,7 @@ EpisodeOutcome RunEpisode(Environment& environment, EpisodeController& controlle
                             "': invalid SuccessSensorInfo: " + why);
     }
     threshold = info.success_threshold;
+    stop_at = threshold + info.stop_margin;
     grace_seconds = info.grace_period.count();
     sample_every = info.sample_every_steps;
   }
@@ -125,7 +127,7 @@ EpisodeOutcome RunEpisode(Environment& environment, EpisodeController& controlle
       if (sample.valid) {
         last_valid_time = now;
         last_valid_progress = sample.progress;
-        if (sample.progress >= threshold) {
+        if (sample.progress >= stop_at) {
           environment.Halt();  // a robot stops at once; Finish measures the scene as it stands
           sensor_reached = true;
           break;

@@ -70,6 +70,9 @@ bool SuccessSensorInfo::IsValid(std::string* error) const {
   if (!std::isfinite(success_threshold)) {
     return fail("success_threshold must be finite, got " + Precise(success_threshold));
   }
+  if (!(stop_margin >= 0.0) || !std::isfinite(stop_margin)) {
+    return fail("stop_margin must be finite and >= 0, got " + Precise(stop_margin));
+  }
   if (!(grace_period.count() >= 0.0) || !std::isfinite(grace_period.count())) {
     return fail("grace_period must be finite and >= 0 s, got " + Precise(grace_period.count()));
   }

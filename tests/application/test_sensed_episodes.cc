@@ -90,6 +90,28 @@ TEST_CASE("The sensor decides success, not the environment's joint",
     CHECK(bench.log.finishes == 1);
     CHECK(outcome.message.empty());
   }
+  SECTION("with a stop margin the episode runs on until the threshold is passed by it") {
+    // Sensor progress = joint + 0.25 passes 0.5 at step 4, 0.5 + 0.1 only at
+    // step 6 (0.625): halted there, judged a success at 0.625.
+    SuccessSensorInfo info = FakeSensorInfo(0.5);
+    info.stop_margin = 0.1;
+    Bench bench({.horizon = 40, .end_on_success = false}, {.offset = 0.25}, info);
+    const EpisodeOutcome outcome = bench.Run();
+    CHECK(outcome.reason == EpisodeStatus::kSuccess);
+    CHECK(outcome.steps == 6);
+    CHECK(bench.factory.log.halts == 1);
+    CHECK(outcome.final_progress == 0.375);
+    CHECK(outcome.measured_progress == 0.625);
+  }
+  SECTION("a negative or non-finite stop margin is refused") {
+    for (const double margin : {-0.01, std::numeric_limits<double>::infinity()}) {
+      SuccessSensorInfo info = FakeSensorInfo(0.5);
+      info.stop_margin = margin;
+      std::string why;
+      CHECK_FALSE(info.IsValid(&why));
+      CHECK(why.find("stop_margin") != std::string::npos);
+    }
+  }
   SECTION("the environment reports success, the sensor measures less") {
     // The ramp succeeds at step 8 (joint 0.5); the sensor sees 0.5 − 0.375.
     Bench bench({.horizon = 40, .success_threshold = 0.5}, {.offset = -0.375});

@@ -92,13 +92,13 @@ struct EpisodeOptions {
 /// as a guard the loop also stops after horizon + 1 steps, reporting
 /// kHorizon).
 ///
-/// With `options.sensor` (threshold T, grace period G and sampling interval
-/// k from its info()):
+/// With `options.sensor` (threshold T, stop margin M, grace period G and
+/// sampling interval k from its info()):
 ///  1. After the reset, sensor.Start: not valid → kAborted at 0 steps
 ///     ("success sensor: <Explain> at the start").
 ///  2. After every k-th step (counted from 1) that leaves the episode
-///     running, sensor.Sample: valid with progress ≥ T → environment.Halt()
-///     and the episode stops there; not valid for more than G seconds of
+///     running, sensor.Sample: valid with progress ≥ T + M →
+///     environment.Halt() and the episode stops there; not valid for more than G seconds of
 ///     observation time since the last valid measurement (Start's at time 0
 ///     to begin with) → environment.Halt() and kAborted ("success sensor:
 ///     <Explain> for more than G s").

@@ -71,6 +71,11 @@ struct SuccessSensorInfo {
   std::string progress_unit;
   /// Success when the progress at the end reaches this (in progress_unit).
   double success_threshold = 0.0;
+  /// While an episode runs, the runner stops it (halting the robot) once a
+  /// sample reaches success_threshold + stop_margin (≥ 0, progress_unit):
+  /// the scene then stands clearly past the threshold, so the verdict at
+  /// the end does not hang on the sensor's last millimetre.
+  double stop_margin = 0.0;
   /// A sensor that cannot measure for longer than this while an episode
   /// runs ends the episode as aborted (seconds of observation time).
   std::chrono::duration<double> grace_period{2.0};
@@ -78,8 +83,9 @@ struct SuccessSensorInfo {
   /// camera is cheap to sample every step, a rendered one is not.
   int sample_every_steps = 1;
 
-  /// True when the name and unit are set, the threshold finite, the grace
-  /// period finite and ≥ 0 and sample_every_steps ≥ 1; otherwise writes
+  /// True when the name and unit are set, the threshold finite, the stop
+  /// margin finite and ≥ 0, the grace period finite and ≥ 0 and
+  /// sample_every_steps ≥ 1; otherwise writes
   /// which field is wrong, with its value, into *error.
   bool IsValid(std::string* error) const;
 };
