@@ -19,3 +19,10 @@ find_package(SQLite3 REQUIRED)
 boptgmm_add_test(test_integration_dds SOURCES test_dds_cli.cc
   LIBS boptgmm_dds_internal boptgmm::adapter_mujoco SQLite::SQLite3)
 add_dependencies(test_integration_dds bopt-gmm bopt-gmm-simbot)
+# Success sensing: evaluate and optimize judged by the AprilTag sensor on
+# rendered frames, sense on drawn frames (OpenCV writes them), the tools' errors.
+find_package(BoptOpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs calib3d)
+boptgmm_add_test(test_integration_sensing SOURCES test_sensing_cli.cc
+  LIBS boptgmm::adapter_vision SQLite::SQLite3 nlohmann_json::nlohmann_json
+  BoptOpenCV::calib3d BoptOpenCV::imgcodecs BoptOpenCV::imgproc BoptOpenCV::core)
+add_dependencies(test_integration_sensing bopt-gmm)

@@ -1,0 +1,213 @@
+// Runs the real bopt-gmm binary with the AprilTag success sensor: evaluate
+// and optimize judged by the sensor on frames rendered from the simulated
+// scenes (--sensor apriltag-sim), sense on a folder of frames, and the
+// command-line errors of the sensor flags and tools.
+
+#include <sqlite3.h>
+
+#include <cmath>
+#include <filesystem>
+#include <fstream>
+#include <sstream>
+#include <string>
+#include <vector>
+
+#include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
+
+#include "adapters/temp_dir.h"
+#include "adapters/vision/drawn_tags.h"
+#include "boptgmm/adapters/vision/apriltag_sensor.h"
+#include "integration/run_cli.h"
+
+namespace boptgmm {
+namespace {
+
+using testing::CheckFails;
+using testing::ReadText;
+using testing::TempDir;
+using Outcome = testing::CliOutcome;
+
+Outcome Run(const TempDir& dir, const std::string& args) { return testing::RunCli(dir, args); }
+
+// A base policy of `task`: its default demonstrations, K = 5.
+void FitBase(const TempDir& dir, const std::string& task) {
+  const std::string seed = task == "drawer" ? "1" : "2";
+  REQUIRE(Run(dir, "demos --task " + task + " --count 10 --seed " + seed + " --out " + task +
+                       ".csv").exit_code == 0);
+  REQUIRE(Run(dir, "fit --demos " + task + ".csv --components 5 --out " + task + ".json")
+              .exit_code == 0);
+}
+
+// One column of one row of a query on a database, as text ("NULL" for null).
+std::vector<std::string> Column(const std::string& db, const std::string& query) {
+  sqlite3* connection = nullptr;
+  std::vector<std::string> values;
+  REQUIRE(sqlite3_open_v2(db.c_str(), &connection, SQLITE_OPEN_READONLY, nullptr) == SQLITE_OK);
+  sqlite3_stmt* statement = nullptr;
+  REQUIRE(sqlite3_prepare_v2(connection, query.c_str(), -1, &statement, nullptr) == SQLITE_OK);
+  while (sqlite3_step(statement) == SQLITE_ROW) {
+    const unsigned char* text = sqlite3_column_text(statement, 0);
+    values.push_back(text == nullptr ? "NULL" : reinterpret_cast<const char*>(text));
+  }
+  sqlite3_finalize(statement);
+  sqlite3_close(connection);
+  return values;
+}
+
+}  // namespace
+
+TEST_CASE("evaluate --sensor apriltag-sim agrees with the simulator's joint, on any thread count",
+          "[integration][sensing]") {
+  TempDir dir;
+  FitBase(dir, "drawer");
+  const std::string evaluate = "evaluate --task drawer --policy drawer.json --episodes 3 --seed 3 "
+                               "--sensor apriltag-sim --format json";
+  const Outcome one = Run(dir, evaluate + " --threads 1");
+  const Outcome two = Run(dir, evaluate + " --threads 2");
+  INFO("stderr: " << one.err << two.err);
+  REQUIRE(one.exit_code == 0);
+  REQUIRE(two.exit_code == 0);
+  CHECK(one.out == two.out);
+  const nlohmann::json result = nlohmann::json::parse(one.out);
+  const nlohmann::json& sensor = result.at("sensor");
+  CHECK(sensor.at("name") == "apriltag-sim");
+  CHECK(sensor.at("unit") == "m");
+  CHECK(sensor.at("judged") == result.at("episodes"));
+  CHECK(result.at("episodes").get<int>() >= 2);
+  CHECK(sensor.at("agree_with_joint") == sensor.at("judged"));
+  CHECK(sensor.at("abs_error_max").get<double>() < 0.003);
+
+  // Without the sensor, the same episodes end at the joint's threshold: the
+  // verdicts are the simulator's own and agree with the sensor's.
+  const Outcome plain = Run(dir, "evaluate --task drawer --policy drawer.json --episodes 3 --seed 3 "
+                                 "--format json");
+  REQUIRE(plain.exit_code == 0);
+  CHECK(nlohmann::json::parse(plain.out).at("successes") == result.at("successes"));
+  CHECK_FALSE(nlohmann::json::parse(plain.out).contains("sensor"));
+}
+
+TEST_CASE("evaluate --sensor apriltag-sim measures the hatch's slide and the door's hinge",
+          "[integration][sensing]") {
+  TempDir dir;
+  for (const std::string task : {"hatch", "door"}) {
+    FitBase(dir, task);
+    const Outcome outcome = Run(dir, "evaluate --task " + task + " --policy " + task +
+                                         ".json --episodes 2 --seed 5 --threads 2 --sensor "
+                                         "apriltag-sim --format json");
+    INFO(task << " stderr: " << outcome.err);
+    REQUIRE(outcome.exit_code == 0);
+    const nlohmann::json sensor = nlohmann::json::parse(outcome.out).at("sensor");
+    CHECK(sensor.at("unit") == (task == "door" ? "rad" : "m"));
+    CHECK(sensor.at("judged").get<int>() >= 1);
+    CHECK(sensor.at("agree_with_joint") == sensor.at("judged"));
+    // 2 mm on a slide; 0.5° on the hinge.
+    CHECK(sensor.at("abs_error_max").get<double>() < (task == "door" ? 0.0087 : 0.002));
+  }
+}
+
+TEST_CASE("optimize --sensor apriltag-sim stores every episode's measured progress",
+          "[integration][sensing]") {
+  TempDir dir;
+  const Outcome run = Run(dir, "optimize --task hatch --episodes 8 --eval-episodes 4 "
+                               "--deep-eval-episodes 2 --seed 2 --threads 2 --sensor apriltag-sim "
+                               "--format json");
+  INFO("stderr: " << run.err);
+  REQUIRE(run.exit_code == 0);
+  CHECK(nlohmann::json::parse(run.out).at("ending") == "finished");
+  const std::string db = (dir / "runs.db").string();
+  const std::vector<std::string> measured = Column(db, "SELECT measured_progress FROM episodes");
+  REQUIRE(measured.size() >= 8 + 2 * 2);
+  for (const std::string& value : measured) {
+    INFO(value);
+    CHECK(value != "NULL");
+    CHECK(std::isfinite(std::stod(value)));
+  }
+  // The joint and the camera agree to millimetres on every episode.
+  const std::vector<std::string> worst =
+      Column(db, "SELECT max(abs(measured_progress - final_progress)) FROM episodes");
+  REQUIRE(worst.size() == 1);
+  CHECK(std::stod(worst[0]) < 0.003);
+}
+
+TEST_CASE("sense measures a folder of frames and saves annotated ones", "[integration][sensing]") {
+  TempDir dir;
+  // Ten frames of the drawn test scene, the moving tag 0, 1, … 9 cm along
+  // the static tag's x axis.
+  std::vector<double> displacements;
+  for (int i = 0; i < 10; ++i) displacements.push_back(0.01 * i);
+  testing::WriteFolder(dir / "frames", displacements);
+  SaveCameraCalibration((dir / "camera.yaml").string(), testing::TestIntrinsics(), -1.0);
+  {
+    std::ofstream config(dir / "sensor.json");
+    config << R"({"camera": {"uri": "images:frames"}, "calibration": "camera.yaml",
+                 "static_tag": {"id": 0, "size": 0.06}, "moving_tag": {"id": 1, "size": 0.06},
+                 "measure": "displacement", "axis": [1, 0, 0], "threshold": 0.05})";
+  }
+  const Outcome sensed = Run(dir, "sense --sensor-config sensor.json --annotate shots "
+                                  "--annotate-every 3 --format json");
+  INFO("stderr: " << sensed.err);
+  REQUIRE(sensed.exit_code == 0);
+  std::istringstream lines(sensed.out);
+  std::string line;
+  std::vector<nlohmann::json> frames;
+  nlohmann::json summary;
+  while (std::getline(lines, line)) {
+    const nlohmann::json value = nlohmann::json::parse(line);
+    if (value.contains("summary")) {
+      summary = value.at("summary");
+    } else {
+      frames.push_back(value);
+    }
+  }
+  REQUIRE(frames.size() == 10);
+  for (std::size_t i = 0; i < frames.size(); ++i) {
+    INFO("frame " << i);
+    REQUIRE(frames[i].at("valid") == true);
+    CHECK(frames[i].at("progress").get<double>() == Approx(0.01 * static_cast<double>(i)).margin(0.002));
+    CHECK(frames[i].at("tags").size() == 2);
+  }
+  CHECK(summary.at("frames") == 10);
+  CHECK(summary.at("valid_frames") == 10);
+  // Frames 0, 3, 6 and 9 were saved.
+  for (const char* name : {"frame_000000.png", "frame_000003.png", "frame_000006.png",
+                           "frame_000009.png"}) {
+    INFO(name);
+    CHECK(std::filesystem::file_size(dir / "shots" / name) > 1000);
+  }
+  CHECK_FALSE(std::filesystem::exists(dir / "shots" / "frame_000001.png"));
+}
+
+TEST_CASE("the sensor flags and tools refuse bad input with one clear line",
+          "[integration][sensing]") {
+  TempDir dir;
+  FitBase(dir, "drawer");
+  const std::string evaluate = "evaluate --task drawer --policy drawer.json --episodes 2 ";
+  CheckFails(Run(dir, evaluate + "--sensor camera"), 2, "evaluate", "--sensor must be none");
+  CheckFails(Run(dir, evaluate + "--sensor apriltag"), 2, "evaluate", "needs --sensor-config");
+  CheckFails(Run(dir, evaluate + "--sensor-config x.json"), 2, "evaluate", "needs --sensor");
+  CheckFails(Run(dir, evaluate + "--sensor apriltag-sim --sensor-pixel-noise -1"), 2, "evaluate",
+             "--sensor-pixel-noise");
+  CheckFails(Run(dir, evaluate + "--sensor apriltag --sensor-config missing.json"), 1, "evaluate",
+             "missing.json");
+  CheckFails(Run(dir, "sense"), 2, "sense", "--sensor-config");
+  // A camera that cannot be opened: an empty folder.
+  std::filesystem::create_directories(dir / "empty");
+  SaveCameraCalibration((dir / "camera.yaml").string(), testing::TestIntrinsics(), -1.0);
+  {
+    std::ofstream config(dir / "empty.json");
+    config << R"({"camera": {"uri": "images:empty"}, "calibration": "camera.yaml",
+                 "static_tag": {"id": 0, "size": 0.06}, "moving_tag": {"id": 1, "size": 0.06},
+                 "measure": "displacement", "axis": [1, 0, 0], "threshold": 0.05})";
+  }
+  const Outcome empty = Run(dir, "sense --sensor-config empty.json");
+  CHECK(empty.exit_code == 1);
+  CHECK(empty.err.find("empty") != std::string::npos);
+  CheckFails(Run(dir, "calibrate-camera --images empty --output cam.yaml"), 1, "calibrate-camera",
+             "empty");
+  CheckFails(Run(dir, "calibrate-camera --images empty --output cam.yaml --board 9by6"), 2,
+             "calibrate-camera", "--board");
+  CHECK_FALSE(std::filesystem::exists(dir / "cam.yaml"));
+}
+
+}  // namespace boptgmm
