@@ -36,6 +36,8 @@ struct Scene {
   double displacement = 0.0;
   bool show_static = true;
   bool show_moving = true;
+  // The moving tag's rotation about its own y axis (rad), the hinge.
+  double rotation = 0.0;
   // A second copy of the static tag, below the first.
   bool duplicate_static = false;
   // Grey noise (levels, uniform ±) seeded by `seed`.
@@ -89,7 +91,10 @@ inline cv::Mat RenderScene(const Scene& scene) {
   if (scene.show_static) DrawTag(kStaticId, kTagSize, R, kStaticPosition, k2, &big);
   if (scene.duplicate_static) DrawTag(kStaticId, kTagSize, R, kStaticPosition + R * cv::Vec3d(0, 0.1, 0), k2, &big);
   if (scene.show_moving) {
-    DrawTag(kMovingId, kTagSize, R, kStaticPosition + R * cv::Vec3d(kBeside + scene.displacement, 0, 0), k2, &big);
+    cv::Matx33d hinge;
+    cv::Rodrigues(cv::Vec3d(0, scene.rotation, 0), hinge);
+    DrawTag(kMovingId, kTagSize, R * hinge, kStaticPosition + R * cv::Vec3d(kBeside + scene.displacement, 0, 0), k2,
+            &big);
   }
   cv::Mat image;
   cv::resize(big, image, cv::Size(scene.width, scene.height), 0, 0, cv::INTER_AREA);

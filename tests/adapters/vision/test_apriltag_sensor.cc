@@ -97,6 +97,30 @@ TEST_CASE("The scene sensor measures the moving tag's displacement from Start's 
   CHECK_THAT(sensor->Explain(end), Contains("progress 0.12") && Contains("5 frames"));
 }
 
+TEST_CASE("The scene sensor measures a rotation about the hinge axis in rad", "[adapters][vision]") {
+  // The observation's joint turns the moving tag about its y axis.
+  AprilTagSensorConfig config = TestConfig();
+  config.measure = ProgressMeasure::kRotation;
+  config.axis = Eigen::Vector3d::UnitY();
+  config.success_threshold = 0.3;
+  const auto factory = MakeAprilTagSceneSensorFactory(config, [] {
+    return std::make_unique<ScriptedCamera>(
+        [](const Observation& o, int, Scene* s) {
+          s->displacement = 0.0;
+          s->rotation = o.object_joint;
+        },
+        nullptr);
+  });
+  CHECK(factory->info().progress_unit == "rad");
+  const auto sensor = factory->Create(0);
+  REQUIRE(sensor->Start(2, At(0.05)).valid);
+  const SuccessMeasurement end = sensor->Finish(At(0.05 + 0.35, 1.0));
+  REQUIRE(end.valid);
+  // Stated tolerance: 1°.
+  CHECK(end.progress == Approx(0.35).margin(M_PI / 180.0));
+  CHECK_THAT(sensor->Explain(end), Contains("rad") && Contains("deg"));
+}
+
 TEST_CASE("The scene sensor is deterministic: the same episode gives the same numbers", "[adapters][vision]") {
   const auto run = [] {
     const auto factory = SceneFactory();
