@@ -70,6 +70,8 @@ AprilTagSensorConfig SensorConfigFor(const SensorChoice& sensor, const MujocoEnv
     config.measure = layout.rotation ? ProgressMeasure::kRotation : ProgressMeasure::kDisplacement;
     config.axis = layout.axis_in_static_tag;
     config.success_threshold = task.task.success_threshold;
+    // As a configuration file's default: stop 5 % past the threshold.
+    config.stop_margin = 0.05 * task.task.success_threshold;
     // A rendered frame costs a render and a detection: sample at 10 Hz of
     // the 30 Hz control loop, and take the median of three frames.
     config.window = 3;

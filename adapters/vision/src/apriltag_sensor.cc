@@ -168,6 +168,7 @@ SuccessSensorInfo MakeInfo(const AprilTagSensorConfig& config, const std::string
   info.name = name;
   info.progress_unit = config.progress_unit();
   info.success_threshold = config.success_threshold;
+  info.stop_margin = config.stop_margin;
   info.grace_period = std::chrono::duration<double>(config.grace_seconds);
   info.sample_every_steps = config.sample_every_steps;
   return info;

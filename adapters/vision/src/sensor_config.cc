@@ -130,7 +130,7 @@ AprilTagSensorConfig LoadSensorConfig(const std::string& path) {
   }
   reader.CheckKeys(root, "",
                    {"camera", "calibration", "static_tag", "moving_tag", "measure", "axis", "threshold", "window",
-                    "grace_seconds", "sample_every_steps", "max_frame_age_seconds", "pose_method", "detector",
+                    "grace_seconds", "stop_margin", "sample_every_steps", "max_frame_age_seconds", "pose_method", "detector",
                     "max_tag_distance", "max_reprojection_error", "detection_threads"});
 
   AprilTagSensorConfig config;
@@ -186,6 +186,10 @@ AprilTagSensorConfig LoadSensorConfig(const std::string& path) {
   });
   reader.Required(root, "", "threshold",
                   [&](const Json& v, const std::string& f) { config.success_threshold = reader.Number(v, f); });
+  // Unless given: 5 % of the threshold past it (9 mm on a 0.18 m drawer).
+  config.stop_margin = 0.05 * std::abs(config.success_threshold);
+  reader.Optional(root, "", "stop_margin",
+                  [&](const Json& v, const std::string& f) { config.stop_margin = reader.Number(v, f); });
   reader.Optional(root, "", "window", [&](const Json& v, const std::string& f) { config.window = reader.Integer(v, f); });
   reader.Optional(root, "", "grace_seconds",
                   [&](const Json& v, const std::string& f) { config.grace_seconds = reader.Number(v, f); });

@@ -122,6 +122,9 @@ bool AprilTagSensorConfig::IsValid(std::string* error) const {
   if (!std::isfinite(success_threshold)) {
     return Fail(error, "success_threshold must be finite, got " + Precise(success_threshold));
   }
+  if (!(stop_margin >= 0.0) || !std::isfinite(stop_margin)) {
+    return Fail(error, "stop_margin must be finite and >= 0, got " + Precise(stop_margin));
+  }
   if (window < 1) return Fail(error, "window must be >= 1 frame, got " + std::to_string(window));
   if (!(grace_seconds >= 0.0) || !std::isfinite(grace_seconds)) {
     return Fail(error, "grace_seconds must be finite and >= 0, got " + Precise(grace_seconds));

@@ -330,6 +330,7 @@ const char* const kFullConfig = R"({
   "threshold": 0.4363,
   "window": 7,
   "grace_seconds": 1.5,
+  "stop_margin": 0.02,
   "sample_every_steps": 4,
   "max_frame_age_seconds": 0.25,
   "pose_method": "apriltag",
@@ -366,6 +367,7 @@ TEST_CASE("A sensor config file sets every field, the calibration relative to it
   CHECK(config.success_threshold == 0.4363);
   CHECK(config.window == 7);
   CHECK(config.grace_seconds == 1.5);
+  CHECK(config.stop_margin == 0.02);
   CHECK(config.sample_every_steps == 4);
   CHECK(config.max_frame_age_seconds == 0.25);
   CHECK(config.pose_method == PoseMethod::kAprilTag);
@@ -394,6 +396,7 @@ TEST_CASE("A minimal sensor config keeps the defaults; one for rendered frames n
   CHECK(config.pose_method == defaults.pose_method);
   CHECK(config.detection_threads == defaults.detection_threads);
   CHECK(config.progress_unit() == "m");
+  CHECK(config.stop_margin == Approx(0.01));  // 5 % of the threshold
 }
 
 TEST_CASE("Sensor config errors name the file and the field", "[adapters][vision]") {
@@ -443,6 +446,7 @@ TEST_CASE("Sensor config errors name the file and the field", "[adapters][vision
              Contains("missing.yaml") && Contains("does not exist"));
   // A value the config's own check refuses is reported with the file.
   CHECK_THAT(message("{" + tags + ", " + rest + ", \"window\": 0}"), Contains(file) && Contains("window"));
+  CHECK_THAT(message("{" + tags + ", " + rest + ", \"stop_margin\": -0.01}"), Contains(file) && Contains("stop_margin"));
   CHECK_THAT(message("{" + tags + ", " + rest + ", \"detection_threads\": 0}"), Contains(file) && Contains("detection_threads"));
 }
 

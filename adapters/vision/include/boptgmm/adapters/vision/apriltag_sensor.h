@@ -109,6 +109,10 @@ struct AprilTagSensorConfig {
   Eigen::Vector3d axis = Eigen::Vector3d::UnitX();
   /// Success when the progress at the end reaches this (m or rad).
   double success_threshold = 0.2;
+  /// The runner stops a running episode once the progress passes the
+  /// threshold by this (m or rad, ≥ 0; SuccessSensorInfo::stop_margin).
+  /// LoadSensorConfig makes it 5 % of the threshold when the file omits it.
+  double stop_margin = 0.0;
   /// Frames per measurement (median), ≥ 1.
   int window = 5;
   /// See SuccessSensorInfo.
