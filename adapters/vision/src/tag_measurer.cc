@@ -10,12 +10,14 @@
 #include <chrono>
 #include <cmath>
 #include <cstdlib>
+#include <limits>
 #include <new>
 #include <numbers>
 #include <string>
 #include <vector>
 
 #include <Eigen/Geometry>
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 #include <apriltag/apriltag.h>
 #include <apriltag/apriltag_pose.h>
@@ -70,6 +72,126 @@ bool HomographyFromCorners(const std::vector<cv::Point2d>& corners, Eigen::Matri
   return true;
 }
 
+// Bilinear grey level at (x, y) (OpenCV's pixel convention); NaN outside.
+double Sample(const CameraFrame& frame, double x, double y) {
+  if (!(x >= 0.0 && y >= 0.0 && x <= frame.width - 1.0 && y <= frame.height - 1.0)) {
+    return std::numeric_limits<double>::quiet_NaN();
+  }
+  const int x0 = std::min(static_cast<int>(x), frame.width - 2);
+  const int y0 = std::min(static_cast<int>(y), frame.height - 2);
+  const double fx = x - x0;
+  const double fy = y - y0;
+  const std::uint8_t* row = frame.gray.data() + static_cast<std::ptrdiff_t>(y0) * frame.width + x0;
+  const double top = row[0] + fx * (row[1] - row[0]);
+  const double bottom = row[frame.width] + fx * (row[frame.width + 1] - row[frame.width]);
+  return top + fy * (bottom - top);
+}
+
+// Refines apriltag's corners (whose edge search steps in quarter pixels:
+// 0.1–0.3 px off on rendered frames) to the intersections of lines fitted
+// to sub-pixel edge points. Each edge point comes from a grey-level profile
+// across the edge, from inside the black border to inside the white one:
+// the area between the profile and the white level, over the white-to-black
+// contrast, is the distance from the profile's start to the edge (exact for
+// a pixel-integrated step, and unchanged by a symmetric blur). Keeps the
+// corners when an edge is too short or too weak, or a refined corner moves
+// more than a pixel.
+void RefineCorners(const CameraFrame& frame, std::array<Eigen::Vector2d, 4>* corners) {
+  constexpr double kStep = 0.5;            // along the normal (px)
+  constexpr double kMinimumEdge = 10.0;    // px
+  constexpr double kMinimumContrast = 20.0;  // grey levels
+  constexpr int kMaxSamples = 16;
+  const std::array<Eigen::Vector2d, 4>& c = *corners;
+  const Eigen::Vector2d centre = 0.25 * (c[0] + c[1] + c[2] + c[3]);
+  std::array<Eigen::Vector2d, 4> point_on_line;
+  std::array<Eigen::Vector2d, 4> direction;
+  for (int e = 0; e < 4; ++e) {
+    const Eigen::Vector2d a = c[static_cast<std::size_t>(e)];
+    const Eigen::Vector2d b = c[static_cast<std::size_t>((e + 1) % 4)];
+    const double length = (b - a).norm();
+    if (!(length >= kMinimumEdge)) return;
+    const Eigen::Vector2d along = (b - a) / length;
+    Eigen::Vector2d outward(-along.y(), along.x());
+    if (outward.dot(0.5 * (a + b) - centre) < 0.0) outward = -outward;
+    // The profile spans ±0.6 cells across the edge (the black border is one
+    // of the square's 8 cells, the white border the next; farther in, the
+    // data bits would bias it), at most ±4 px.
+    const double cell = 2.0 * outward.dot(0.5 * (a + b) - centre) / 8.0;
+    const double reach = std::clamp(0.6 * cell, 1.0, 4.0);
+    const int samples = std::min(kMaxSamples, static_cast<int>(2.0 * reach / kStep));
+    const double start = -0.5 * samples * kStep;
+    const int points = std::clamp(static_cast<int>(length / 1.5), 8, 64);
+    Eigen::Matrix<double, 64, 2> found;
+    int n = 0;
+    for (int i = 0; i < points; ++i) {
+      const Eigen::Vector2d q = a + (0.12 + 0.76 * (i + 0.5) / points) * (b - a);
+      std::array<double, kMaxSamples> profile{};
+      bool inside = true;
+      for (int k = 0; k < samples && inside; ++k) {
+        const Eigen::Vector2d at = q + (start + (k + 0.5) * kStep) * outward;
+        profile[static_cast<std::size_t>(k)] = Sample(frame, at.x(), at.y());
+        inside = std::isfinite(profile[static_cast<std::size_t>(k)]);
+      }
+      if (!inside) continue;
+      const double dark = 0.5 * (profile[0] + profile[1]);
+      const double bright = 0.5 * (profile[static_cast<std::size_t>(samples - 1)] +
+                                   profile[static_cast<std::size_t>(samples - 2)]);
+      if (!(bright - dark >= kMinimumContrast)) continue;
+      double darkness = 0.0;
+      for (int k = 0; k < samples; ++k) darkness += (bright - profile[static_cast<std::size_t>(k)]) / (bright - dark);
+      const double offset = start + kStep * darkness;
+      if (!(std::abs(offset) <= 0.5 * samples * kStep)) continue;
+      found.row(n++) = (q + offset * outward).transpose();
+    }
+    // A total-least-squares line, refitted without the points more than
+    // 0.25 px (or three times the median residual) off it.
+    Eigen::Vector2d mean = Eigen::Vector2d::Zero();
+    Eigen::Vector2d line = along;
+    for (int pass = 0; pass < 2; ++pass) {
+      if (n < 6) return;
+      mean = found.topRows(n).colwise().mean().transpose();
+      Eigen::Matrix2d scatter = Eigen::Matrix2d::Zero();
+      for (int i = 0; i < n; ++i) {
+        const Eigen::Vector2d d = found.row(i).transpose() - mean;
+        scatter += d * d.transpose();
+      }
+      const Eigen::SelfAdjointEigenSolver<Eigen::Matrix2d> solver(scatter);
+      line = solver.eigenvectors().col(1);
+      if (pass == 1) break;
+      const Eigen::Vector2d normal(-line.y(), line.x());
+      std::array<double, 64> residuals{};
+      for (int i = 0; i < n; ++i) residuals[static_cast<std::size_t>(i)] = std::abs((found.row(i).transpose() - mean).dot(normal));
+      std::array<double, 64> sorted = residuals;
+      std::nth_element(sorted.begin(), sorted.begin() + n / 2, sorted.begin() + n);
+      const double limit = std::max(0.25, 3.0 * sorted[static_cast<std::size_t>(n / 2)]);
+      int kept = 0;
+      for (int i = 0; i < n; ++i) {
+        if (residuals[static_cast<std::size_t>(i)] <= limit) found.row(kept++) = found.row(i);
+      }
+      n = kept;
+    }
+    point_on_line[static_cast<std::size_t>(e)] = mean;
+    direction[static_cast<std::size_t>(e)] = line;
+  }
+  std::array<Eigen::Vector2d, 4> refined;
+  for (int i = 0; i < 4; ++i) {
+    // Corner i joins edge i − 1 (from corner i − 1) and edge i.
+    const std::size_t before = static_cast<std::size_t>((i + 3) % 4);
+    const std::size_t after = static_cast<std::size_t>(i);
+    Eigen::Matrix2d A;
+    A.col(0) = direction[before];
+    A.col(1) = -direction[after];
+    if (std::abs(A.determinant()) < 1e-3) return;
+    const Eigen::Vector2d st = A.inverse() * (point_on_line[after] - point_on_line[before]);
+    refined[static_cast<std::size_t>(i)] = point_on_line[before] + st.x() * direction[before];
+    if (!refined[static_cast<std::size_t>(i)].allFinite() ||
+        (refined[static_cast<std::size_t>(i)] - c[static_cast<std::size_t>(i)]).norm() > 1.0) {
+      return;
+    }
+  }
+  *corners = refined;
+}
+
 double WrapAngle(double angle) {
   constexpr double kPi = std::numbers::pi;
   angle = std::remainder(angle, 2.0 * kPi);  // in [−π, π]
@@ -109,7 +231,8 @@ struct TagMeasurer::Detector {
   }
 };
 
-TagMeasurer::TagMeasurer(const AprilTagSensorConfig& config) : config_(config) {
+TagMeasurer::TagMeasurer(const AprilTagSensorConfig& config, bool refine_corners)
+    : config_(config), refine_corners_(refine_corners) {
   std::string why;
   if (!config_.IsValid(&why)) throw InvalidArgument("TagMeasurer: invalid sensor configuration: " + why);
   detector_ = std::make_unique<Detector>();
@@ -185,6 +308,7 @@ void TagMeasurer::Measure(const CameraFrame& frame, FrameReport* report) {
         sighting.corners[c] = Eigen::Vector2d(detection->p[c][0] - kAprilTagPixelOffset,
                                               detection->p[c][1] - kAprilTagPixelOffset);
       }
+      if (refine_corners_) RefineCorners(frame, &sighting.corners);
       sighting.decision_margin = detection->decision_margin;
       sighting.hamming = detection->hamming;
       const bool is_static = detection->id == config_.static_tag.id;

@@ -16,8 +16,10 @@ namespace boptgmm::vision {
 
 class TagMeasurer {
  public:
+  // refine_corners: refit apriltag's corners from sub-pixel edge points
+  // (the default; false = apriltag's own corners, for comparisons).
   // @throws InvalidArgument when config is not valid.
-  explicit TagMeasurer(const AprilTagSensorConfig& config);
+  explicit TagMeasurer(const AprilTagSensorConfig& config, bool refine_corners = true);
   ~TagMeasurer();
   TagMeasurer(const TagMeasurer&) = delete;
   TagMeasurer& operator=(const TagMeasurer&) = delete;
@@ -30,6 +32,7 @@ class TagMeasurer {
  private:
   struct Detector;
   AprilTagSensorConfig config_;
+  bool refine_corners_ = true;
   std::unique_ptr<Detector> detector_;
 };
 
