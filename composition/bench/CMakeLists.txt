@@ -19,3 +19,10 @@ target_link_libraries(bopt-gmm-bench PRIVATE boptgmm::adapter_sqlite)
 target_sources(bopt-gmm-bench PRIVATE bench_dds.cc)
 target_link_libraries(bopt-gmm-bench PRIVATE boptgmm::adapter_dds)
 add_dependencies(bopt-gmm-bench bopt-gmm-simbot)
+# AprilTag detection and pose: time per frame, frames/s on 2 threads, and
+# accuracy on synthetic frames (the renderer lives with the vision tests).
+if(NOT TARGET boptgmm_synthetic_tags)
+  add_subdirectory(${PROJECT_SOURCE_DIR}/tests/adapters/vision ${CMAKE_BINARY_DIR}/synthetic_tags)
+endif()
+target_sources(bopt-gmm-bench PRIVATE bench_tags.cc)
+target_link_libraries(bopt-gmm-bench PRIVATE boptgmm::adapter_vision boptgmm_vision_internal boptgmm_synthetic_tags)

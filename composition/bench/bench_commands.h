@@ -41,4 +41,10 @@ int RunTrialStore(int argc, char** argv);
 /// allocations per step.
 int RunDds(int argc, char** argv);
 
+/// `tags [--repeats N] [--threads T] [--tag-size M] [--no-accuracy]`: the
+/// AprilTag sensor's per-frame core on synthetic frames: detection + pose
+/// time per 640×480 and 1280×720 frame, frames/s on 1 and T threads, and
+/// the error distributions per distance band and pose method.
+int RunTags(int argc, char** argv);
+
 }  // namespace boptgmm::bench

@@ -21,6 +21,7 @@ constexpr Command kCommands[] = {
     {"calibrate", boptgmm::bench::RunCalibrate, "task calibration: base GMM and update search"},
     {"trial-store", boptgmm::bench::RunTrialStore, "SQLite AddEpisode time, synchronous FULL/NORMAL"},
     {"dds", boptgmm::bench::RunDds, "control loop over DDS: state-to-command latency, jitter"},
+    {"tags", boptgmm::bench::RunTags, "AprilTag detection + pose: time per frame, frames/s, accuracy"},
 };
 
 void PrintUsage(std::ostream& out) {

@@ -24,9 +24,9 @@ boptgmm_add_test(test_adapters_dds_contract SOURCES test_dds_contract.cc
   boptgmm_allocation_counter)
 # The AprilTag core (engineer B): detection and pose on synthetic frames
 # rendered at known poses (the renderer is shared with bopt-gmm-bench tags).
-add_library(boptgmm_synthetic_tags STATIC vision/synthetic_tags.cc)
-target_include_directories(boptgmm_synthetic_tags PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/vision)
-target_link_libraries(boptgmm_synthetic_tags PUBLIC boptgmm::adapter_vision)
-boptgmm_layer_options(boptgmm_synthetic_tags)
+# bopt-gmm-bench may have added it already.
+if(NOT TARGET boptgmm_synthetic_tags)
+  add_subdirectory(vision)
+endif()
 boptgmm_add_test(test_adapters_vision_core SOURCES vision/test_tag_measurer.cc
   LIBS boptgmm_synthetic_tags boptgmm_vision_internal)

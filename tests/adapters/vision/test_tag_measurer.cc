@@ -224,6 +224,40 @@ TEST_CASE("TagMeasurer undistorts the corners of a camera with lens distortion",
   CHECK((without.p_static_moving - p_true).norm() > 0.004);
 }
 
+TEST_CASE("TagMeasurer reports corners in OpenCV's pixel convention, refined to a small fraction of a pixel",
+          "[adapters][vision]") {
+  const AprilTagSensorConfig config = Config(Vga(), kTagSize, PoseMethod::kIppe);
+  const TagPairCase c = testing::MakeTagPairCase(0.6, 25.0 * kDegree, -15.0 * kDegree, false, kTagSize);
+  const CameraFrame frame = Render(Scene(Vga(), {c.static_tag, c.moving_reference}, 9));
+  for (const bool refine : {true, false}) {
+    TagMeasurer measurer(config, refine);
+    FrameReport report;
+    measurer.Measure(frame, &report);
+    REQUIRE(report.tags.size() == 2);
+    Eigen::Vector2d mean_offset = Eigen::Vector2d::Zero();
+    double worst = 0.0;
+    for (const TagSighting& sighting : report.tags) {
+      const SyntheticTag& tag = sighting.id == 0 ? c.static_tag : c.moving_reference;
+      const double h = tag.size / 2.0;
+      // apriltag's order: (−h, h), (h, h), (h, −h), (−h, −h) in the tag frame.
+      const double corners[4][2] = {{-h, h}, {h, h}, {h, -h}, {-h, -h}};
+      for (int i = 0; i < 4; ++i) {
+        const Eigen::Vector2d truth = testing::ProjectToImage(
+            Vga(), tag.R_camera_tag * Eigen::Vector3d(corners[i][0], corners[i][1], 0.0) + tag.p_camera_tag);
+        const Eigen::Vector2d offset = sighting.corners[static_cast<std::size_t>(i)] - truth;
+        mean_offset += offset / 8.0;
+        worst = std::max(worst, offset.norm());
+      }
+    }
+    INFO((refine ? "refined" : "apriltag's") << " corners: mean offset " << mean_offset.transpose() << " px, worst "
+                                             << worst << " px");
+    // apriltag's own corners sit half a pixel right of and below OpenCV's
+    // convention; the measurer takes that out.
+    CHECK(mean_offset.norm() < 0.1);
+    CHECK(worst < (refine ? 0.08 : 0.5));
+  }
+}
+
 TEST_CASE("TagMeasurer never reports a wrong valid value for a partly occluded tag", "[adapters][vision]") {
   const AprilTagSensorConfig config = Config(Vga(), kTagSize, PoseMethod::kIppe);
   const TagPairCase c = testing::MakeTagPairCase(0.6, 20.0 * kDegree, 10.0 * kDegree, false, kTagSize);
