@@ -111,6 +111,12 @@ struct AprilTagSensorConfig {
   int sample_every_steps = 1;
   /// A live camera's newest frame older than this makes a sample stale (s).
   double max_frame_age_seconds = 0.5;
+  /// IPPE by default: on the same synthetic frames (bopt-gmm-bench tags,
+  /// docs/sensing.md) both methods give the same displacement errors, but
+  /// IPPE's rotation errors are smaller in the tail (95th percentile 0.17°
+  /// vs 0.44° at 1.0–1.5 m in 1280×720, 0.19° vs 0.34° at 0.7–0.9 m in
+  /// 640×480), and apriltag's estimator prints to stderr when it finds two
+  /// minima.
   PoseMethod pose_method = PoseMethod::kIppe;
   TagDetectorOptions detector;
   /// Plausibility: the tags' centres at most this far apart (m), and each

@@ -22,7 +22,9 @@ namespace boptgmm {
 /// One detected tag of one frame.
 struct TagSighting {
   int id = 0;
-  /// Corners in pixels (distorted image), apriltag's order: counter-clockwise
+  /// Corners in pixels (distorted image; OpenCV's convention, the centre of
+  /// pixel (c, r) at (c, r), as the intrinsics: apriltag's own are ½ px
+  /// off), refined to sub-pixel edges, in apriltag's order: counter-clockwise
   /// from the bottom left of the tag as printed.
   std::array<Eigen::Vector2d, 4> corners{};
   double decision_margin = 0.0;
