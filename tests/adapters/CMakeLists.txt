@@ -22,7 +22,7 @@ add_dependencies(test_adapters_dds bopt-gmm-simbot)
 boptgmm_add_test(test_adapters_dds_contract SOURCES test_dds_contract.cc
   LIBS boptgmm::adapter_dds boptgmm_dds_internal boptgmm::adapter_mujoco boptgmm::infrastructure
   boptgmm_allocation_counter)
-# The vision adapter's I/O and sensors (engineer C): camera sources,
+# The vision adapter's I/O and sensors: camera sources,
 # calibration files and chessboard calibration, the sensor config file, the
 # live and scene AprilTag sensors, the monitor.
 find_package(BoptOpenCV 4.6 REQUIRED COMPONENTS core imgproc imgcodecs videoio calib3d)
@@ -39,3 +39,11 @@ boptgmm_add_test(test_adapters_vision_sensor
 find_package(mujoco 2.2 REQUIRED)
 boptgmm_add_test(test_adapters_scene_camera SOURCES test_scene_camera.cc
   LIBS boptgmm::adapter_mujoco boptgmm::infrastructure mujoco::mujoco)
+# The AprilTag core: detection and pose on synthetic frames
+# rendered at known poses (the renderer is shared with bopt-gmm-bench tags).
+# bopt-gmm-bench may have added it already.
+if(NOT TARGET boptgmm_synthetic_tags)
+  add_subdirectory(vision)
+endif()
+boptgmm_add_test(test_adapters_vision_core SOURCES vision/test_tag_measurer.cc
+  LIBS boptgmm_synthetic_tags boptgmm_vision_internal)
