@@ -8,6 +8,7 @@ add_executable(bopt-gmm-bench
   bench_surrogate.cc
   bench_simulation.cc
   bench_calibrate.cc
+  bench_render.cc
 )
 # The allocation counter proves the timed GMR loops allocate nothing.
 target_link_libraries(bopt-gmm-bench PRIVATE boptgmm::domain boptgmm_allocation_counter boptgmm_test_models)

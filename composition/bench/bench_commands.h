@@ -41,4 +41,9 @@ int RunTrialStore(int argc, char** argv);
 /// allocations per step.
 int RunDds(int argc, char** argv);
 
+/// `render [--frames N] [--task T]`: the MuJoCo scene camera's setup time and
+/// time per frame at 640x480 and 1280x720, with and without pixel noise, and
+/// frames/s of two cameras on two threads.
+int RunRender(int argc, char** argv);
+
 }  // namespace boptgmm::bench

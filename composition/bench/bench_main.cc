@@ -21,6 +21,7 @@ constexpr Command kCommands[] = {
     {"calibrate", boptgmm::bench::RunCalibrate, "task calibration: base GMM and update search"},
     {"trial-store", boptgmm::bench::RunTrialStore, "SQLite AddEpisode time, synchronous FULL/NORMAL"},
     {"dds", boptgmm::bench::RunDds, "control loop over DDS: state-to-command latency, jitter"},
+    {"render", boptgmm::bench::RunRender, "MuJoCo scene camera (EGL): time per rendered frame"},
 };
 
 void PrintUsage(std::ostream& out) {
