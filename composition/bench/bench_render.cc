@@ -5,6 +5,7 @@
 // object's joints move as in a real episode.
 
 #include <chrono>
+#include <cmath>
 #include <cstdlib>
 #include <cstring>
 #include <ctime>
@@ -15,6 +16,7 @@
 #include <thread>
 #include <vector>
 
+#include "bench_args.h"
 #include "bench_commands.h"
 #include "boptgmm/adapters/mujoco/mujoco_tasks.h"
 #include "boptgmm/adapters/mujoco/scene_camera.h"
@@ -46,6 +48,11 @@ std::vector<Observation> Demonstration(const MujocoTaskParameters& task) {
   return observations;
 }
 
+double LoadAverage() {
+  double load[1] = {0.0};
+  return getloadavg(load, 1) == 1 ? load[0] : std::nan("");
+}
+
 struct Timing {
   double wall_ms = 0.0;
   double cpu_ms = 0.0;
@@ -71,31 +78,23 @@ int RunRender(int argc, char** argv) {
   int frames = 100;
   std::vector<std::string> tasks = MujocoTaskNames();
   for (int i = 1; i < argc; ++i) {
-    if (std::strcmp(argv[i], "--frames") == 0 && i + 1 < argc) {
-      frames = std::atoi(argv[++i]);
-    } else if (std::strcmp(argv[i], "--task") == 0 && i + 1 < argc) {
+    const bool has_value = i + 1 < argc;
+    if (std::strcmp(argv[i], "--frames") == 0 && has_value &&
+        ParseInt(argv[i + 1], 1, 1000000, &frames)) {
+      ++i;
+    } else if (std::strcmp(argv[i], "--task") == 0 && has_value) {
       tasks = {argv[++i]};
     } else {
-      std::cout << "usage: bopt-gmm-bench render [--frames N] [--task T]\n"
+      std::cout << "usage: bopt-gmm-bench render [--frames N (1..1000000)] [--task T]\n"
                    "Scene camera frames (EGL, Mesa surfaceless) per task at 640x480 and\n"
                    "1280x720: setup ms, wall and CPU ms per frame with pixel noise 2 and 0,\n"
                    "and frames/s of two cameras rendering on two threads at once.\n";
       return std::strcmp(argv[i], "--help") == 0 ? 0 : 2;
     }
   }
-  if (frames < 1) {
-    std::cerr << "render: --frames must be >= 1\n";
-    return 2;
-  }
-  const auto print_load = [](const char* when) {
-    double load[3] = {0.0, 0.0, 0.0};
-    if (getloadavg(load, 3) == 3) {
-      std::cout << "load average " << when << ": " << std::fixed << std::setprecision(2)
-                << load[0] << " " << load[1] << " " << load[2] << "\n";
-    }
-  };
-  print_load("before");
-  std::cout << "task     size       setup_ms  wall_ms/frame  cpu_ms/frame  wall_ms/frame(noise 0)  "
+  // The machine's load distorts wall times: it is printed with them.
+  const double load_before = LoadAverage();
+  std::cout << "task     size       setup_ms  wall_ms/frame  cpu_ms/frame  noise 0: wall_ms  cpu_ms  "
                "2 threads frames/s\n";
   for (const std::string& name : tasks) {
     const MujocoTaskParameters task = DefaultTaskParameters(name);
@@ -129,11 +128,12 @@ int RunRender(int argc, char** argv) {
       std::cout << std::left << std::setw(9) << name << std::setw(11)
                 << (std::to_string(width) + "x" + std::to_string(height)) << std::right
                 << std::fixed << std::setprecision(1) << std::setw(8) << setup << std::setw(15)
-                << noisy.wall_ms << std::setw(14) << noisy.cpu_ms << std::setw(24) << quiet.wall_ms
-                << std::setw(21) << 2.0 * (frames + 3) / both << "\n";
+                << noisy.wall_ms << std::setw(14) << noisy.cpu_ms << std::setw(18) << quiet.wall_ms
+                << std::setw(8) << quiet.cpu_ms << std::setw(21) << 2.0 * (frames + 3) / both << "\n";
     }
   }
-  print_load("after");
+  std::cout << "load average (1 min): " << std::setprecision(2) << load_before << " before, "
+            << LoadAverage() << " after\n";
   return 0;
 }
 

@@ -182,8 +182,8 @@ void PaintTag(mjModel* model, const std::string& path, const char* name,
 
 // Standard normal quantiles at the midpoints of 2^16 equal-probability bins:
 // a 16-bit uniform index then is a normal draw (tails cut at 4.3 sigma, which
-// a draw passes with probability 2e-5), four per engine output. Pixel noise
-// costs a tenth of a polar-method draw per pixel this way.
+// a draw passes with probability 2e-5), four per engine output: far cheaper
+// than a polar-method draw (two engine outputs, a log and a sqrt) per pixel.
 const std::vector<float>& NormalQuantiles() {
   static const std::vector<float> table = [] {
     constexpr int kBins = 1 << 16;
