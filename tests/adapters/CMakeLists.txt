@@ -27,3 +27,11 @@ boptgmm_add_test(test_adapters_dds_contract SOURCES test_dds_contract.cc
 find_package(mujoco 2.2 REQUIRED)
 boptgmm_add_test(test_adapters_scene_camera SOURCES test_scene_camera.cc
   LIBS boptgmm::adapter_mujoco boptgmm::infrastructure mujoco::mujoco)
+# Without an EGL vendor (glvnd finds no Mesa), the camera fails with a message
+# naming the packages, instead of crashing or skipping.
+add_test(NAME "test_adapters_scene_camera: without EGL the camera names the packages"
+  COMMAND test_adapters_scene_camera --reporter compact "Cameras render on other threads*")
+set_tests_properties("test_adapters_scene_camera: without EGL the camera names the packages" PROPERTIES
+  ENVIRONMENT "__EGL_VENDOR_LIBRARY_FILENAMES=${CMAKE_CURRENT_BINARY_DIR}/no-such-vendor.json"
+  PASS_REGULAR_EXPRESSION "scene camera: EGL lacks EGL_EXT_platform_base.*Debian packages libegl1, libegl-mesa0, libgl1-mesa-dri"
+  TIMEOUT 60)

@@ -88,7 +88,7 @@ class SharedDisplay {
       throw ExternalError(
           std::string("scene camera: EGL lacks EGL_EXT_platform_base or "
                       "EGL_MESA_platform_surfaceless (client extensions: ") +
-          (client != nullptr ? client : "none") + "); " + kPackages);
+          (client != nullptr && client[0] != '\0' ? client : "none") + "); " + kPackages);
     }
     const auto get_platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
         eglGetProcAddress("eglGetPlatformDisplayEXT"));
