@@ -46,5 +46,9 @@ int RunDds(int argc, char** argv);
 /// time per 640×480 and 1280×720 frame, frames/s on 1 and T threads, and
 /// the error distributions per distance band and pose method.
 int RunTags(int argc, char** argv);
+/// `render [--frames N] [--task T]`: the MuJoCo scene camera's setup time and
+/// time per frame at 640x480 and 1280x720, with and without pixel noise, and
+/// frames/s of two cameras on two threads.
+int RunRender(int argc, char** argv);
 
 }  // namespace boptgmm::bench

@@ -22,6 +22,7 @@ constexpr Command kCommands[] = {
     {"trial-store", boptgmm::bench::RunTrialStore, "SQLite AddEpisode time, synchronous FULL/NORMAL"},
     {"dds", boptgmm::bench::RunDds, "control loop over DDS: state-to-command latency, jitter"},
     {"tags", boptgmm::bench::RunTags, "AprilTag detection + pose: time per frame, frames/s, accuracy"},
+    {"render", boptgmm::bench::RunRender, "MuJoCo scene camera (EGL): time per rendered frame"},
 };
 
 void PrintUsage(std::ostream& out) {

@@ -47,3 +47,11 @@ if(NOT TARGET boptgmm_synthetic_tags)
 endif()
 boptgmm_add_test(test_adapters_vision_core SOURCES vision/test_tag_measurer.cc
   LIBS boptgmm_synthetic_tags boptgmm_vision_internal)
+# Without an EGL vendor (glvnd finds no Mesa), the camera fails with a message
+# naming the packages, instead of crashing or skipping.
+add_test(NAME "test_adapters_scene_camera: without EGL the camera names the packages"
+  COMMAND test_adapters_scene_camera --reporter compact "Cameras render on other threads*")
+set_tests_properties("test_adapters_scene_camera: without EGL the camera names the packages" PROPERTIES
+  ENVIRONMENT "__EGL_VENDOR_LIBRARY_FILENAMES=${CMAKE_CURRENT_BINARY_DIR}/no-such-vendor.json"
+  PASS_REGULAR_EXPRESSION "scene camera: EGL lacks EGL_EXT_platform_base.*Debian packages libegl1, libegl-mesa0, libgl1-mesa-dri"
+  TIMEOUT 60)
