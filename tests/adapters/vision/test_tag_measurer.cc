@@ -176,23 +176,30 @@ Errors WorstProgressErrors(const Band& band, double tag_size, PoseMethod method,
 
 constexpr double kTagSize = 0.08;  // black square (m): a 10 cm printed tag
 
-TEST_CASE("TagMeasurer measures displacement within 2 mm and rotation within 0.5 degrees over 0.3-1.5 m and +-60 degrees",
-          "[adapters][vision]") {
-  // 640×480 up to 0.9 m, 1280×720 beyond (an 8 cm tag is 32 px wide at
-  // 1.5 m in 640×480: too few for 2 mm). Three frames per measurement, fewer
-  // than the sensor's default window of 5.
-  const Band near{Vga(), {0.3, 0.6, 0.9}};
-  const Band far{Hd(), {1.2, 1.5}};
-  constexpr int kWindow = 3;
+// The working range, split by camera mode (one ctest each, so that
+// each stays well within its timeout on a loaded machine). Three frames per
+// measurement, fewer than the sensor's default window of 5.
+constexpr int kWindow = 3;
+
+void CheckBand(const Band& band) {
   const PoseMethod method = AprilTagSensorConfig{}.pose_method;
-  for (const Band& band : {near, far}) {
-    const Errors worst = WorstProgressErrors(band, kTagSize, method, kWindow);
-    INFO(band.intrinsics.width << "x" << band.intrinsics.height << ": worst displacement error "
-                               << worst.displacement * 1e3 << " mm, angle error " << worst.angle / kDegree << "°");
-    CHECK(worst.measured == 3 * kWindow * static_cast<int>(band.distances.size() * ViewAngles().size()));
-    CHECK(worst.displacement <= 0.002);
-    CHECK(worst.angle <= 0.5 * kDegree);
-  }
+  const Errors worst = WorstProgressErrors(band, kTagSize, method, kWindow);
+  INFO(band.intrinsics.width << "x" << band.intrinsics.height << ": worst displacement error "
+                             << worst.displacement * 1e3 << " mm, angle error " << worst.angle / kDegree << "°");
+  CHECK(worst.measured == 3 * kWindow * static_cast<int>(band.distances.size() * ViewAngles().size()));
+  CHECK(worst.displacement <= 0.002);
+  CHECK(worst.angle <= 0.5 * kDegree);
+}
+
+TEST_CASE("TagMeasurer measures displacement within 2 mm and rotation within 0.5 degrees at 0.3-0.9 m in 640x480",
+          "[adapters][vision]") {
+  CheckBand(Band{Vga(), {0.3, 0.6, 0.9}});
+}
+
+// An 8 cm tag is 32 px wide at 1.5 m in 640×480: too few for 2 mm.
+TEST_CASE("TagMeasurer measures displacement within 2 mm and rotation within 0.5 degrees at 1.2-1.5 m in 1280x720",
+          "[adapters][vision]") {
+  CheckBand(Band{Hd(), {1.2, 1.5}});
 }
 
 TEST_CASE("TagMeasurer undistorts the corners of a camera with lens distortion", "[adapters][vision]") {
