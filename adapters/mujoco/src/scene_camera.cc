@@ -180,6 +180,34 @@ void PaintTag(mjModel* model, const std::string& path, const char* name,
   }
 }
 
+// Standard normal quantiles at the midpoints of 2^16 equal-probability bins:
+// a 16-bit uniform index then is a normal draw (tails cut at 4.3 sigma, which
+// a draw passes with probability 2e-5), four per engine output: far cheaper
+// than a polar-method draw (two engine outputs, a log and a sqrt) per pixel.
+const std::vector<float>& NormalQuantiles() {
+  static const std::vector<float> table = [] {
+    constexpr int kBins = 1 << 16;
+    std::vector<float> quantiles(kBins);
+    // Newton's method on the CDF, each bin starting from the previous
+    // quantile: the CDF is concave above 0, so the steps never overshoot.
+    double x = 0.0;
+    for (int i = kBins / 2; i < kBins; ++i) {
+      const double p = (i + 0.5) / kBins;
+      for (int iteration = 0; iteration < 100; ++iteration) {
+        const double cdf = 0.5 * std::erfc(-x / std::sqrt(2.0));
+        const double density = std::exp(-0.5 * x * x) / std::sqrt(2.0 * M_PI);
+        const double step = (cdf - p) / density;
+        x -= step;
+        if (std::abs(step) < 1e-13) break;
+      }
+      quantiles[static_cast<std::size_t>(i)] = static_cast<float>(x);
+      quantiles[static_cast<std::size_t>(kBins - 1 - i)] = static_cast<float>(-x);
+    }
+    return quantiles;
+  }();
+  return table;
+}
+
 struct ModelDeleter {
   void operator()(mjModel* model) const { mj_deleteModel(model); }
 };
@@ -193,7 +221,8 @@ class MujocoSceneCamera final : public SceneCamera {
       : task_(config.environment.task),
         width_(config.width),
         height_(config.height),
-        pixel_noise_(config.pixel_noise) {
+        pixel_noise_(config.pixel_noise),
+        noise_table_(&NormalQuantiles()) {
     const std::string path = mujoco_internal::ModelPathOf(config.environment);
     loaded_ = mujoco_internal::LoadModel(path, task_, config.environment.controller);
 
@@ -373,7 +402,10 @@ class MujocoSceneCamera final : public SceneCamera {
   void ToGray(std::uint64_t episode_seed, int frame_index, std::uint8_t* gray) const {
     RandomEngine rng(DeriveSeed(DeriveSeed(episode_seed, 0x63616d65),
                                 static_cast<std::uint64_t>(static_cast<std::int64_t>(frame_index))));
-    const bool noisy = pixel_noise_ > 0.0;
+    const float* normal = noise_table_->data();
+    const float sigma = static_cast<float>(pixel_noise_);
+    std::uint64_t bits = 0;
+    int unused_draws = 0;
     for (int row = 0; row < height_; ++row) {
       const unsigned char* source =
           rgb_.data() + 3 * static_cast<std::size_t>(height_ - 1 - row) * width_;
@@ -381,12 +413,18 @@ class MujocoSceneCamera final : public SceneCamera {
       for (int column = 0; column < width_; ++column) {
         const unsigned char* p = source + 3 * column;
         const int luma = (299 * p[0] + 587 * p[1] + 114 * p[2] + 500) / 1000;
-        if (!noisy) {
+        if (sigma == 0.0f) {
           target[column] = static_cast<std::uint8_t>(luma);
           continue;
         }
-        const double value = std::nearbyint(luma + pixel_noise_ * StandardNormal(rng));
-        target[column] = static_cast<std::uint8_t>(std::clamp(value, 0.0, 255.0));
+        if (unused_draws == 0) {
+          bits = rng();
+          unused_draws = 4;
+        }
+        const float value = std::nearbyint(static_cast<float>(luma) + sigma * normal[bits & 0xffff]);
+        bits >>= 16;
+        --unused_draws;
+        target[column] = static_cast<std::uint8_t>(std::clamp(value, 0.0f, 255.0f));
       }
     }
   }
@@ -397,6 +435,7 @@ class MujocoSceneCamera final : public SceneCamera {
   int width_;
   int height_;
   double pixel_noise_;
+  const std::vector<float>* noise_table_;
   std::shared_ptr<const LoadedModel> loaded_;
   std::unique_ptr<mjModel, ModelDeleter> model_;
   std::unique_ptr<mjData, DataDeleter> data_;
