@@ -76,6 +76,9 @@ AprilTagSensorConfig SensorConfigFor(const SensorChoice& sensor, const MujocoEnv
     // the 30 Hz control loop, and take the median of three frames.
     config.window = 3;
     config.sample_every_steps = 3;
+    // Quads found on the half-size image, corners refined on the full one:
+    // a quarter less time per frame, the same error (docs/sensing.md).
+    config.detector.quad_decimate = 2.0;
   }
   config.camera = {};
   return config;

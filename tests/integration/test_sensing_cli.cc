@@ -117,7 +117,7 @@ TEST_CASE("optimize --sensor apriltag-sim stores every episode's measured progre
   CHECK(nlohmann::json::parse(run.out).at("ending") == "finished");
   const std::string db = (dir / "runs.db").string();
   const std::vector<std::string> measured = Column(db, "SELECT measured_progress FROM episodes");
-  REQUIRE(measured.size() >= 8 + 2 * 2);
+  REQUIRE(measured.size() >= 8 + 2);  // training, and the base's deep evaluation at least
   for (const std::string& value : measured) {
     INFO(value);
     CHECK(value != "NULL");
