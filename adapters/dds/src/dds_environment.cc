@@ -236,7 +236,13 @@ class DdsEnvironment final : public Environment {
     const dds_entity_t writer = cmd_writer_.load(std::memory_order_acquire);
     if (writer != 0) {
       const std::lock_guard<std::mutex> lock(halt_mutex_);
-      halt_twist_.header.stamp = dds::ToStamp(answered_stamp_.load(std::memory_order_acquire));
+      // One nanosecond before the newest sample's stamp: a lock-step robot
+      // steps only for a command of its newest stamp, so a halt between
+      // steps (a success sensor's stop, then a reset mid-episode) does not
+      // move it on past the optimiser's last observation; a real-time
+      // robot takes it as its newest command, whatever the stamp.
+      const std::int64_t answered = answered_stamp_.load(std::memory_order_acquire);
+      halt_twist_.header.stamp = dds::ToStamp(std::max<std::int64_t>(0, answered - 1));
       (void)dds_write(writer, &halt_twist_);
     }
     const dds_entity_t guard = halt_guard_.load(std::memory_order_acquire);
