@@ -17,7 +17,7 @@ add_dependencies(test_integration_threads bopt-gmm)
 # peers on loopback (the raw-DDS peers use the adapter's entity layer).
 find_package(SQLite3 REQUIRED)
 boptgmm_add_test(test_integration_dds SOURCES test_dds_cli.cc
-  LIBS boptgmm_dds_internal boptgmm::adapter_mujoco SQLite::SQLite3)
+  LIBS boptgmm_dds_internal boptgmm::adapter_mujoco SQLite::SQLite3 nlohmann_json::nlohmann_json)
 add_dependencies(test_integration_dds bopt-gmm bopt-gmm-simbot)
 # Success sensing: evaluate and optimize judged by the AprilTag sensor on
 # rendered frames, sense on drawn frames (OpenCV writes them), the tools' errors.

@@ -16,6 +16,7 @@
 #include <vector>
 
 #include <catch2/catch.hpp>
+#include <nlohmann/json.hpp>
 
 #include "adapters/dds_test_robot.h"
 #include "boptgmm/adapters/mujoco/mujoco_tasks.h"
@@ -490,6 +491,100 @@ TEST_CASE("NaN in a state sample aborts that attempt: the episode is run again a
   CHECK(CountRows(dir / "nan.db", "episodes WHERE reason = 'aborted'") == 0);
   const std::string seed = aborted[0].substr(0, aborted[0].find('|'));
   CHECK(CountRows(dir / "nan.db", "episodes WHERE seed = '" + seed + "'") == 1);
+}
+
+// The rehearsal of a sensed run on a real cell: the success sensor judges
+// the episodes and halts one as soon as it sees the threshold passed, then
+// the next episode's reset comes while the robot (run past success, as a
+// real cell cannot tell success itself) still counts the old one as
+// running. Against lock-step simbots this is the in-process sensed run.
+std::int64_t StepsOfSimbot(ChildProcess& simbot) {
+  REQUIRE(simbot.Terminate() == 0);
+  const std::string summary = simbot.log();
+  INFO(summary);
+  const std::size_t at = summary.find(" episodes, ");
+  REQUIRE(at != std::string::npos);
+  return std::stoll(summary.substr(at + 11));
+}
+
+// The one-line JSON that bopt-gmm printed into `log`, wall-time fields
+// left out.
+nlohmann::json PrintedJson(const std::string& log, const std::string& first_key) {
+  const std::size_t at = log.find("{\"" + first_key + "\":");
+  REQUIRE(at != std::string::npos);
+  nlohmann::json json = nlohmann::json::parse(log.substr(at, log.find('\n', at) - at));
+  for (const char* key : {"wall_seconds", "call_seconds", "optimizer_seconds"}) json.erase(key);
+  return json;
+}
+
+TEST_CASE("a sensed run over DDS: halts by the sensor, then resets mid-episode, give the in-process "
+          "run", "[integration][dds][sensing]") {
+  TempDir dir;
+  std::string log;
+  REQUIRE(RunBoptGmm(dir, {"demos", "--task", "drawer", "--count", "8", "--seed", "1", "--out",
+                           "d.csv"},
+                     120, &log) == 0);
+  const std::vector<std::string> run = {
+      "optimize",   "--task", "drawer",         "--demos", "d.csv", "--episodes", "8",
+      "--eval-episodes", "4", "--deep-eval-episodes", "2", "--seed", "2", "--sensor",
+      "apriltag-sim", "--format", "json", "--run", "r"};
+  REQUIRE(RunBoptGmm(dir, Join(run, {"--db", "mujoco.db", "--threads", "2"}), 300, &log) == 0);
+  const nlohmann::json in_process = PrintedJson(log, "run");
+  ChildProcess a(SimbotArgs(110, "lab/a", {"--run-past-success"}), dir / "a.log");
+  ChildProcess b(SimbotArgs(110, "lab/b", {"--run-past-success"}), dir / "b.log");
+  REQUIRE(RunBoptGmm(dir, Join(Join(run, {"--db", "dds.db"}), DdsFlags(110, "lab/a,lab/b")), 300,
+                     &log) == 0);
+  INFO(log);
+  CHECK(PrintedJson(log, "run").dump() == in_process.dump());
+  CheckSameHistory(StoredHistory(dir / "dds.db"), StoredHistory(dir / "mujoco.db"));
+  const std::string verdicts =
+      "SELECT episode_set, owner, idx, seed, reason, steps, final_progress, measured_progress "
+      "FROM episodes ORDER BY episode_set, owner, idx";
+  const std::vector<std::string> expected = StoredRows(dir / "mujoco.db", verdicts);
+  CHECK(StoredRows(dir / "dds.db", verdicts) == expected);
+  CHECK(expected.size() == 8 + 2);  // training and the base policy's deep evaluation
+  CHECK(CountRows(dir / "dds.db", "aborted_episodes") == 0);
+  // No reset was refused or retried: a refused attempt stores nothing and
+  // a retry on a fresh connection would hide it from the numbers.
+  CHECK_THAT(log, !Contains("refused") && !Contains("running it again"));
+  // The sensor stopped episodes before the horizon (each such stop is a
+  // Halt followed by a reset mid-episode on the robot) ...
+  const std::int64_t halted = CountRows(
+      dir / "dds.db", "episodes WHERE reason = 'success' AND steps < " +
+                          std::to_string(MujocoControllerParameters{}.horizon));
+  INFO(halted << " episodes halted by the sensor");
+  CHECK(halted >= 4);
+  // ... and a halted lock-step robot holds still: the robots stepped
+  // exactly the steps stored, none for a Halt.
+  const std::int64_t stored_steps =
+      std::stoll(StoredRows(dir / "dds.db", "SELECT sum(steps) FROM episodes").front());
+  CHECK(StepsOfSimbot(a) + StepsOfSimbot(b) == stored_steps);
+}
+
+TEST_CASE("evaluate --robot dds --sensor apriltag-sim on a robot run past success agrees with its "
+          "joint", "[integration][dds][sensing]") {
+  TempDir dir;
+  std::string log;
+  WritePolicyFile(dir, 10, 5);
+  const std::vector<std::string> evaluate = {"evaluate", "--task", "drawer", "--policy", "p.json",
+                                             "--episodes", "4", "--seed", "3", "--sensor",
+                                             "apriltag-sim", "--format", "json"};
+  REQUIRE(RunBoptGmm(dir, Join(evaluate, {"--threads", "1"}), 300, &log) == 0);
+  const nlohmann::json in_process = PrintedJson(log, "task");
+  ChildProcess simbot(SimbotArgs(111, "cell", {"--run-past-success"}), dir / "simbot.log");
+  std::vector<std::string> flags = DdsFlags(111, "cell");
+  flags.resize(flags.size() - 2);  // evaluate has no operator, so no --on-fault
+  REQUIRE(RunBoptGmm(dir, Join(evaluate, flags), 300, &log) == 0);
+  INFO(log);
+  const nlohmann::json on_robot = PrintedJson(log, "task");
+  CHECK(on_robot.dump() == in_process.dump());
+  const nlohmann::json& sensor = on_robot.at("sensor");
+  CHECK(sensor.at("name") == "apriltag-sim");
+  // Successes, each stopped by the sensor mid-episode on the robot.
+  CHECK(on_robot.at("successes").get<int>() >= 2);
+  CHECK(sensor.at("judged") == 4);
+  CHECK(sensor.at("agree_with_joint") == 4);
+  CHECK(sensor.at("abs_error_max").get<double>() < 0.003);
 }
 
 }  // namespace
