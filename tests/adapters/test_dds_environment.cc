@@ -253,6 +253,25 @@ TEST_CASE("DDS episodes are aborted with a message saying why and zero velocity 
   }
 }
 
+TEST_CASE("DDS: time this side spends before a command does not count against the robot",
+          "[adapters][dds]") {
+  // A lock-step robot steps only on a command: a success sensor taking its
+  // reference frames after the reset, or rendering a sample between steps,
+  // delays the command past the state timeout without the robot being late.
+  TestRobotOptions options = RobotOn(64, "cell1");
+  TestRobot robot(options);
+  DdsRobotConfig config = ConfigFor(64, "cell1");
+  config.state_timeout = std::chrono::duration<double>(0.15);
+  const auto environment = MakeDdsEnvironmentFactory(config)->Create();
+  environment->Reset(5);
+  for (int step = 0; step < 3; ++step) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(400));
+    const StepResult result = environment->Step(Eigen::Vector3d(0.01, 0.0, 0.0));
+    INFO("step " << step << ": " << environment->FailureMessage());
+    CHECK(result.status == EpisodeStatus::kRunning);
+  }
+}
+
 TEST_CASE("DDS: a refused reset throws with the robot's reason", "[adapters][dds]") {
   TestRobotOptions options = RobotOn(74, "cell1");
   options.refuse_resets = true;

@@ -365,7 +365,11 @@ class DdsEnvironment final : public Environment {
                     config_.topics.cmd_twist.c_str(), namespace_.c_str(), dds_strretcode(written));
       return Abort();
     }
-    const auto deadline = answered_arrival_ +
+    // The robot has state_timeout to answer from the later of the state this
+    // command answers and the command itself: a lock-step robot steps only
+    // on the command, so time this side spent before writing it (a success
+    // sensor's reference frames, a rendered sample) is not the robot's delay.
+    const auto deadline = std::max(answered_arrival_, write_returned) +
         std::chrono::duration_cast<SteadyClock::duration>(config_.state_timeout);
     while (!TakeCompleteSample()) {
       const int woke = Wait(deadline);
