@@ -135,7 +135,7 @@ int RunSense(int argc, char** argv) {
     FrameReport report;
     int frames = 0;
     bool have_reference = false;
-    double reference = 0.0;
+    FrameReport reference;
     std::vector<double> progress_values, detection_ms;
     std::map<std::string, int> problems;
     double first_time = 0.0, last_time = 0.0;
@@ -147,9 +147,10 @@ int RunSense(int argc, char** argv) {
       const bool valid = report.problem == SensingProblem::kNone;
       if (valid && !have_reference) {
         have_reference = true;
-        reference = report.coordinate;
+        reference = report;
       }
-      const double progress = valid ? report.coordinate - reference : std::nan("");
+      // The sensor's own difference: a rotation across ±π stays small.
+      const double progress = valid ? monitor.Progress(reference, report) : std::nan("");
       if (valid) progress_values.push_back(progress);
       ++problems[std::string(ToString(report.problem))];
       if (json) {
@@ -177,7 +178,8 @@ int RunSense(int argc, char** argv) {
       if (!annotate.empty() && (frames - 1) % every == 0) {
         char name[64];
         std::snprintf(name, sizeof name, "frame_%06lld.png", static_cast<long long>(report.sequence));
-        monitor.SaveAnnotated((std::filesystem::path(annotate) / name).string(), reference);
+        monitor.SaveAnnotated((std::filesystem::path(annotate) / name).string(),
+                              have_reference ? &reference : nullptr);
       }
     }
 

@@ -76,13 +76,21 @@ double Median(double* values, int n) {
 }
 
 // The reference of a window of valid frames: the pose of the frame whose
-// coordinate is the median (a real pose, unlike a per-component median).
-Reference ChooseReference(const MeasuredFrame* frames, int n) {
+// progress from the first frame is the median (a real pose, unlike a
+// per-component median; measured from a frame, not by the raw coordinate,
+// so rotations that straddle ±π order correctly).
+Reference ChooseReference(const AprilTagSensorConfig& config, const MeasuredFrame* frames, int n) {
+  std::vector<double> offset(static_cast<std::size_t>(n));
+  for (int i = 0; i < n; ++i) {
+    offset[static_cast<std::size_t>(i)] = vision::ProgressBetween(
+        config, frames[0].R_static_moving, frames[0].p_static_moving, frames[i].R_static_moving,
+        frames[i].p_static_moving);
+  }
   std::vector<int> order(static_cast<std::size_t>(n));
   for (int i = 0; i < n; ++i) order[static_cast<std::size_t>(i)] = i;
-  std::sort(order.begin(), order.end(), [frames](int a, int b) {
-    return frames[a].coordinate < frames[b].coordinate ||
-           (frames[a].coordinate == frames[b].coordinate && frames[a].sequence < frames[b].sequence);
+  std::sort(order.begin(), order.end(), [&](int a, int b) {
+    const double oa = offset[static_cast<std::size_t>(a)], ob = offset[static_cast<std::size_t>(b)];
+    return oa < ob || (oa == ob && frames[a].sequence < frames[b].sequence);
   });
   const MeasuredFrame& median = frames[order[static_cast<std::size_t>((n - 1) / 2)]];
   return Reference{true, median.R_static_moving, median.p_static_moving};
@@ -345,7 +353,7 @@ class LiveTagSensor final : public SuccessSensor {
     started_ = true;
     bool all_valid = n == config_.window;
     for (int i = 0; i < n; ++i) all_valid = all_valid && scratch_[static_cast<std::size_t>(i)].problem == SensingProblem::kNone;
-    if (all_valid) reference_ = ChooseReference(scratch_.data(), n);
+    if (all_valid) reference_ = ChooseReference(config_, scratch_.data(), n);
     return Measure(n);
   }
 
@@ -524,7 +532,7 @@ class SceneTagSensor final : public SuccessSensor {
     Order();
     bool all_valid = true;
     for (std::size_t i = 0; i < count_; ++i) all_valid = all_valid && ordered_[i].problem == SensingProblem::kNone;
-    if (all_valid) reference_ = ChooseReference(ordered_.data(), static_cast<int>(count_));
+    if (all_valid) reference_ = ChooseReference(config_, ordered_.data(), static_cast<int>(count_));
     const SuccessMeasurement measurement = Measure();
     if (!measurement.valid) start_problem_ = measurement.problem;
     return measurement;

@@ -86,7 +86,12 @@ bool SensorMonitor::Next(FrameReport* report) {
   return true;
 }
 
-void SensorMonitor::SaveAnnotated(const std::string& path, double reference) const {
+double SensorMonitor::Progress(const FrameReport& reference, const FrameReport& frame) const {
+  return vision::ProgressBetween(state_->config, reference.R_static_moving, reference.p_static_moving,
+                                 frame.R_static_moving, frame.p_static_moving);
+}
+
+void SensorMonitor::SaveAnnotated(const std::string& path, const FrameReport* reference) const {
   if (!state_->has_frame) throw InvalidArgument("SensorMonitor::SaveAnnotated('" + path + "'): no frame read yet");
   std::string extension = std::filesystem::path(path).extension().string();
   for (char& c : extension) c = static_cast<char>(std::tolower(static_cast<unsigned char>(c)));
@@ -136,9 +141,12 @@ void SensorMonitor::SaveAnnotated(const std::string& path, double reference) con
                       std::to_string(report.tags.size()) + " tags  " + Fixed(report.detection_ms, 1) + " ms";
   std::string line2;
   if (report.problem == SensingProblem::kNone) {
-    const double progress = report.coordinate - reference;
-    line2 = "coordinate " + Fixed(report.coordinate, 4) + unit + "  progress " + Fixed(progress, 4) + unit;
-    if (rotation) line2 += " (" + Fixed(progress * 180.0 / M_PI, 2) + " deg)";
+    line2 = "coordinate " + Fixed(report.coordinate, 4) + unit;
+    if (reference != nullptr && reference->problem == SensingProblem::kNone) {
+      const double progress = Progress(*reference, report);
+      line2 += "  progress " + Fixed(progress, 4) + unit;
+      if (rotation) line2 += " (" + Fixed(progress * 180.0 / M_PI, 2) + " deg)";
+    }
   } else {
     line2 = "problem: " + std::string(ToString(report.problem));
   }

@@ -38,6 +38,8 @@ struct Scene {
   bool show_moving = true;
   // The moving tag's rotation about its own y axis (rad), the hinge.
   double rotation = 0.0;
+  // Then its rotation in its own plane, about its z axis (rad).
+  double roll = 0.0;
   // A second copy of the static tag, below the first.
   bool duplicate_static = false;
   // Grey noise (levels, uniform ±) seeded by `seed`.
@@ -93,7 +95,9 @@ inline cv::Mat RenderScene(const Scene& scene) {
   if (scene.show_moving) {
     cv::Matx33d hinge;
     cv::Rodrigues(cv::Vec3d(0, scene.rotation, 0), hinge);
-    DrawTag(kMovingId, kTagSize, R * hinge, kStaticPosition + R * cv::Vec3d(kBeside + scene.displacement, 0, 0), k2,
+    cv::Matx33d roll;
+    cv::Rodrigues(cv::Vec3d(0, 0, scene.roll), roll);
+    DrawTag(kMovingId, kTagSize, R * hinge * roll, kStaticPosition + R * cv::Vec3d(kBeside + scene.displacement, 0, 0), k2,
             &big);
   }
   cv::Mat image;

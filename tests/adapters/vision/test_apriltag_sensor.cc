@@ -436,19 +436,19 @@ TEST_CASE("The monitor reports each frame and saves it annotated", "[adapters][v
   WriteFolder(dir / "lonely", {0.0}, lonely);
   SensorMonitor monitor(LiveConfig("images:" + (dir / "frames").string()));
   CHECK_THAT(monitor.DescribeSource(), Contains("frames") && Contains("2 files"));
-  CHECK_THAT(MessageOf<InvalidArgument>([&] { monitor.SaveAnnotated((dir / "a.png").string(), 0.0); }),
+  CHECK_THAT(MessageOf<InvalidArgument>([&] { monitor.SaveAnnotated((dir / "a.png").string(), nullptr); }),
              Contains("no frame read yet"));
   FrameReport report;
   REQUIRE(monitor.Next(&report));
   CHECK(report.problem == SensingProblem::kNone);
   CHECK(report.tags.size() == 2);
   CHECK(report.coordinate == Approx(kBeside).margin(2e-3));
-  const double reference = report.coordinate;
+  const FrameReport reference = report;
   REQUIRE(monitor.Next(&report));
   CHECK(report.sequence == 1);
-  CHECK(report.coordinate - reference == Approx(0.03).margin(2e-3));
+  CHECK(monitor.Progress(reference, report) == Approx(0.03).margin(2e-3));
 
-  monitor.SaveAnnotated((dir / "annotated.png").string(), reference);
+  monitor.SaveAnnotated((dir / "annotated.png").string(), &reference);
   const cv::Mat saved = cv::imread((dir / "annotated.png").string(), cv::IMREAD_UNCHANGED);
   REQUIRE(saved.type() == CV_8UC3);
   CHECK(saved.cols == 640);
@@ -463,7 +463,7 @@ TEST_CASE("The monitor reports each frame and saves it annotated", "[adapters][v
   CHECK(count(cv::Scalar(0, 0, 200), cv::Scalar(40, 40, 255)) > 20);
   CHECK(count(cv::Scalar(200, 0, 200), cv::Scalar(255, 40, 255)) > 20);
   CHECK(testing::TemporaryFiles(dir.path()).empty());
-  CHECK_THAT(MessageOf<SensorConfigError>([&] { monitor.SaveAnnotated((dir / "a.gif").string(), 0.0); }),
+  CHECK_THAT(MessageOf<SensorConfigError>([&] { monitor.SaveAnnotated((dir / "a.gif").string(), nullptr); }),
              Contains("a.gif"));
   CHECK_FALSE(monitor.Next(&report));
 
@@ -471,8 +471,56 @@ TEST_CASE("The monitor reports each frame and saves it annotated", "[adapters][v
   REQUIRE(alone.Next(&report));
   CHECK(report.problem == SensingProblem::kMovingTagNotSeen);
   CHECK(report.tags.size() == 1);
-  alone.SaveAnnotated((dir / "lonely.jpg").string(), 0.0);
+  alone.SaveAnnotated((dir / "lonely.jpg").string(), &report);
   CHECK(cv::imread((dir / "lonely.jpg").string()).cols == 640);
+}
+
+// A moving tag turned about 180° in its plane: its coordinate jumps between
+// −π and π from frame to frame, its progress must not.
+TEST_CASE("Rotations that straddle ±pi: Start's reference and the monitor's progress stay small",
+          "[adapters][vision]") {
+  TempDir dir;
+  const auto write = [&](const std::string& folder, const std::vector<double>& degrees) {
+    std::filesystem::create_directories(dir / folder);
+    Scene scene;
+    scene.noise = 2.0;
+    for (std::size_t i = 0; i < degrees.size(); ++i) {
+      scene.roll = degrees[i] * M_PI / 180.0;
+      scene.seed = i + 1;
+      char name[32];
+      std::snprintf(name, sizeof name, "%04zu.png", i);
+      cv::imwrite((dir / folder / name).string(), RenderScene(scene));
+    }
+  };
+  AprilTagSensorConfig config = LiveConfig("");
+  config.measure = ProgressMeasure::kRotation;
+  config.axis = Eigen::Vector3d::UnitZ();
+  config.success_threshold = 0.4;
+
+  // Start's reference is the median frame by progress, not by the raw
+  // coordinate: sorted by coordinate, 179° would be the median of these and
+  // the same frames would measure +1° from it.
+  write("still", {179.0, 181.0, 179.5, 180.5, 180.0});
+  config.camera.uri = "images:" + (dir / "still").string();
+  const auto sensor = MakeAprilTagSensorFactory(config)->Create(0);
+  const SuccessMeasurement start = sensor->Start(1, At(0.0));
+  REQUIRE(start.valid);
+  CHECK(std::abs(start.progress) < 0.3 * M_PI / 180.0);
+  const SuccessMeasurement end = sensor->Finish(At(0.0));
+  REQUIRE(end.valid);
+  CHECK(std::abs(end.progress) < 0.3 * M_PI / 180.0);
+
+  write("turned", {178.0, 183.0});
+  config.camera.uri = "images:" + (dir / "turned").string();
+  SensorMonitor monitor(config);
+  FrameReport first, second;
+  REQUIRE(monitor.Next(&first));
+  REQUIRE(monitor.Next(&second));
+  REQUIRE(first.problem == SensingProblem::kNone);
+  REQUIRE(second.problem == SensingProblem::kNone);
+  CHECK(first.coordinate * second.coordinate < 0.0);  // the raw coordinates wrap
+  CHECK(monitor.Progress(first, second) == Approx(5.0 * M_PI / 180.0).margin(0.3 * M_PI / 180.0));
+  CHECK(monitor.Progress(second, first) == Approx(-5.0 * M_PI / 180.0).margin(0.3 * M_PI / 180.0));
 }
 
 }  // namespace

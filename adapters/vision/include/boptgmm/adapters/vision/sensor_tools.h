@@ -74,12 +74,19 @@ class SensorMonitor {
   /// @throws SensorUnavailable when the camera fails.
   bool Next(FrameReport* report);
 
+  /// The progress (m or rad) of `frame` from `reference`, both valid
+  /// reports: the displacement along the axis, or the rotation about it of
+  /// the relative pose between them, in (−π, π] — as the sensor measures it,
+  /// so a rotation that crosses ±π between the two is small, not ≈ 2π.
+  double Progress(const FrameReport& reference, const FrameReport& frame) const;
+
   /// Writes the last frame (PNG or JPEG by the extension) in colour with
   /// every tag's outline and id, the configured tags' axes, and a caption
-  /// with the coordinate, the progress from `reference` and the problem.
+  /// with the coordinate, the progress from `reference` (none when null or
+  /// not valid) and the problem.
   /// @throws SensorConfigError when the file cannot be written; InvalidArgument
   ///         before the first frame.
-  void SaveAnnotated(const std::string& path, double reference) const;
+  void SaveAnnotated(const std::string& path, const FrameReport* reference) const;
 
   std::string DescribeSource() const;
 
