@@ -5,9 +5,11 @@
 #include <filesystem>
 #include <fstream>
 #include <initializer_list>
+#include <set>
 #include <sstream>
 #include <string>
 #include <system_error>
+#include <vector>
 
 #include <nlohmann/json.hpp>
 
@@ -55,6 +57,9 @@ class Reader {
 
   int Integer(const Json& value, const std::string& field) const {
     if (!value.is_number_integer()) Fail(field, "must be an integer, got " + value.dump());
+    if (value.is_number_unsigned() && value.get<std::uint64_t>() > 2147483647u) {
+      Fail(field, "is out of range: " + value.dump());
+    }
     const auto number = value.get<std::int64_t>();
     if (number < -2147483647 || number > 2147483647) Fail(field, "is out of range: " + value.dump());
     return static_cast<int>(number);
@@ -123,11 +128,29 @@ AprilTagSensorConfig LoadSensorConfig(const std::string& path) {
   std::ostringstream text;
   text << in.rdbuf();
   Json root;
+  // A key given twice in one object is a mistake nlohmann would resolve
+  // silently (the last one wins): refuse it, naming the key.
+  std::vector<std::set<std::string>> keys_seen;
+  std::string duplicate;
+  const Json::parser_callback_t check_duplicates = [&](int /*depth*/, Json::parse_event_t event,
+                                                       Json& parsed) {
+    if (event == Json::parse_event_t::object_start) {
+      keys_seen.emplace_back();
+    } else if (event == Json::parse_event_t::object_end && !keys_seen.empty()) {
+      keys_seen.pop_back();
+    } else if (event == Json::parse_event_t::key && !keys_seen.empty() && duplicate.empty() &&
+               !keys_seen.back().insert(parsed.get<std::string>()).second) {
+      duplicate = parsed.get<std::string>();
+    }
+    return true;
+  };
   try {
-    root = Json::parse(text.str());
-  } catch (const Json::parse_error& e) {
+    root = Json::parse(text.str(), check_duplicates);
+  } catch (const Json::exception& e) {
+    // Syntax errors, and numbers JSON can hold but a double cannot (1e999).
     reader.Fail("", std::string("is not valid JSON: ") + e.what());
   }
+  if (!duplicate.empty()) reader.Fail(duplicate, "is given more than once");
   reader.CheckKeys(root, "",
                    {"camera", "calibration", "static_tag", "moving_tag", "measure", "axis", "threshold", "window",
                     "grace_seconds", "stop_margin", "sample_every_steps", "max_frame_age_seconds", "pose_method", "detector",
@@ -148,6 +171,13 @@ AprilTagSensorConfig LoadSensorConfig(const std::string& path) {
     // The struct's own check names the field ("camera.fps ...").
     std::string why;
     if (!c.IsValid(&why)) reader.Fail("", why);
+    // A recording's path, like the calibration's, is relative to the config
+    // file's folder: the file means the same from any working directory.
+    for (const std::string scheme : {"video:", "images:"}) {
+      if (c.uri.compare(0, scheme.size(), scheme) != 0) continue;
+      const std::filesystem::path file = c.uri.substr(scheme.size());
+      if (file.is_relative()) c.uri = scheme + (std::filesystem::path(path).parent_path() / file).string();
+    }
   });
   bool calibrated = false;
   reader.Optional(root, "", "calibration", [&](const Json& v, const std::string& f) {

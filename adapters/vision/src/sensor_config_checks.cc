@@ -12,6 +12,12 @@ namespace {
 
 // tag36h11 has 587 codes (ids 0–586).
 constexpr int kTag36h11Codes = 587;
+// Bounds that catch typos before they allocate or wait: a window of 1000
+// frames is half a minute of a 30 fps camera; an hour is longer than any
+// episode; a sample every 10000 control steps is none in a 600-step episode.
+constexpr int kMaxWindow = 1000;
+constexpr double kMaxSeconds = 3600.0;
+constexpr int kMaxSampleEvery = 10000;
 
 std::string Precise(double value) {
   std::ostringstream out;
@@ -119,21 +125,33 @@ bool AprilTagSensorConfig::IsValid(std::string* error) const {
          << axis.z() << ") of norm " << axis.norm();
     return Fail(error, text.str());
   }
-  if (!std::isfinite(success_threshold)) {
-    return Fail(error, "success_threshold must be finite, got " + Precise(success_threshold));
+  // Progress counts from the episode's start towards the threshold; the
+  // direction belongs in `axis`. A threshold <= 0 would call the closed scene
+  // a success.
+  if (!(success_threshold > 0.0) || !std::isfinite(success_threshold)) {
+    return Fail(error, "success_threshold must be finite and > 0 (progress from the start; a "
+                       "negative direction belongs in axis), got " +
+                           Precise(success_threshold));
   }
   if (!(stop_margin >= 0.0) || !std::isfinite(stop_margin)) {
     return Fail(error, "stop_margin must be finite and >= 0, got " + Precise(stop_margin));
   }
-  if (window < 1) return Fail(error, "window must be >= 1 frame, got " + std::to_string(window));
-  if (!(grace_seconds >= 0.0) || !std::isfinite(grace_seconds)) {
-    return Fail(error, "grace_seconds must be finite and >= 0, got " + Precise(grace_seconds));
+  if (window < 1 || window > kMaxWindow) {
+    return Fail(error, "window must be in [1, " + std::to_string(kMaxWindow) + "] frames, got " +
+                           std::to_string(window));
   }
-  if (sample_every_steps < 1) {
-    return Fail(error, "sample_every_steps must be >= 1, got " + std::to_string(sample_every_steps));
+  // A live camera's Start and Finish wait up to grace_seconds for their
+  // frames: 0 would never see one, and beyond an hour no lab waits.
+  if (!(grace_seconds > 0.0) || !(grace_seconds <= kMaxSeconds)) {
+    return Fail(error, "grace_seconds must be in (0, " + Precise(kMaxSeconds) + "] s, got " +
+                           Precise(grace_seconds));
   }
-  if (!(max_frame_age_seconds > 0.0) || !std::isfinite(max_frame_age_seconds)) {
-    return Fail(error, "max_frame_age_seconds must be finite and > 0, got " +
+  if (sample_every_steps < 1 || sample_every_steps > kMaxSampleEvery) {
+    return Fail(error, "sample_every_steps must be in [1, " + std::to_string(kMaxSampleEvery) +
+                           "], got " + std::to_string(sample_every_steps));
+  }
+  if (!(max_frame_age_seconds > 0.0) || !(max_frame_age_seconds <= kMaxSeconds)) {
+    return Fail(error, "max_frame_age_seconds must be in (0, " + Precise(kMaxSeconds) + "] s, got " +
                            Precise(max_frame_age_seconds));
   }
   if (pose_method != PoseMethod::kAprilTag && pose_method != PoseMethod::kIppe) {

@@ -448,6 +448,39 @@ TEST_CASE("Sensor config errors name the file and the field", "[adapters][vision
   CHECK_THAT(message("{" + tags + ", " + rest + ", \"window\": 0}"), Contains(file) && Contains("window"));
   CHECK_THAT(message("{" + tags + ", " + rest + ", \"stop_margin\": -0.01}"), Contains(file) && Contains("stop_margin"));
   CHECK_THAT(message("{" + tags + ", " + rest + ", \"detection_threads\": 0}"), Contains(file) && Contains("detection_threads"));
+  // Typos that would allocate, wait or succeed without end are refused.
+  CHECK_THAT(message("{" + tags + ", " + rest + ", \"window\": 1000000}"),
+             Contains(file) && Contains("window must be in [1, 1000]"));
+  CHECK_THAT(message("{" + tags + ", " + rest + ", \"grace_seconds\": 1e10}"), Contains("grace_seconds must be in (0, 3600]"));
+  CHECK_THAT(message("{" + tags + ", " + rest + ", \"grace_seconds\": 0}"), Contains("grace_seconds must be in (0, 3600]"));
+  CHECK_THAT(message("{" + tags + R"(, "measure": "displacement", "axis": [1, 0, 0], "threshold": -0.18})"),
+             Contains("success_threshold must be finite and > 0"));
+  // Numbers beyond what the fields hold are named as typed.
+  CHECK_THAT(message(R"({"static_tag": {"id": 18446744073709551615, "size": 0.06}, "moving_tag": {"id": 1, "size": 0.06}, )" +
+                     rest + "}"),
+             Contains("static_tag.id: is out of range: 18446744073709551615"));
+  CHECK_THAT(message("{" + tags + R"(, "measure": "displacement", "axis": [1, 0, 0], "threshold": 1e999})"),
+             Contains(file) && Contains("not valid JSON") && Contains("1e999"));
+  // A key given twice is refused, not silently resolved.
+  CHECK_THAT(message("{" + tags + ", " + rest + ", \"threshold\": 0.3}"),
+             Contains(file) && Contains("threshold: is given more than once"));
+}
+
+TEST_CASE("A sensor config's recording path is relative to the config file's folder", "[adapters][vision]") {
+  TempDir dir;
+  std::filesystem::create_directories(dir / "cell");
+  SaveCameraCalibration((dir / "cell" / "camera.yaml").string(), SomeIntrinsics(), -1);
+  WriteText(dir / "cell" / "sensor.json",
+            R"({"camera": {"uri": "images:frames"}, "calibration": "camera.yaml",
+                "static_tag": {"id": 0, "size": 0.06}, "moving_tag": {"id": 1, "size": 0.06},
+                "measure": "displacement", "axis": [1, 0, 0], "threshold": 0.2})");
+  const AprilTagSensorConfig config = LoadSensorConfig((dir / "cell" / "sensor.json").string());
+  CHECK(config.camera.uri == "images:" + (dir / "cell" / "frames").string());
+  WriteText(dir / "cell" / "video.json",
+            R"({"camera": {"uri": "video:/data/run.avi"}, "calibration": "camera.yaml",
+                "static_tag": {"id": 0, "size": 0.06}, "moving_tag": {"id": 1, "size": 0.06},
+                "measure": "displacement", "axis": [1, 0, 0], "threshold": 0.2})");
+  CHECK(LoadSensorConfig((dir / "cell" / "video.json").string()).camera.uri == "video:/data/run.avi");
 }
 
 }  // namespace
