@@ -5,6 +5,7 @@
 #include <iostream>
 #include <optional>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "boptgmm/adapters/files/policy_json.h"
@@ -124,6 +125,7 @@ int RunEvaluate(int argc, char** argv) {
     const RobotChoice robot = ReadRobotOptions(in);
     const SensorChoice sensor = ReadSensorOptions(in);
     if (robot.Cells() > 0) threads = robot.Cells();  // one worker per robot cell
+    threads = SensorWorkers(sensor, threads, robot.Cells());
     const std::uint64_t seed = ParseSeed(Get<std::string>(in, "seed"), "--seed");
     const bool json = IsJsonFormat(Get<std::string>(in, "format"));
 
@@ -193,6 +195,27 @@ int RunEvaluate(int argc, char** argv) {
                   }());
     }
 
+    // Aborted episodes are not counted; say which and why, so a lab can look
+    // at the scene (a tag hidden by the arm, a camera that stalled).
+    std::vector<std::pair<std::size_t, const EpisodeOutcome*>> aborted;
+    for (std::size_t i = 0; i < summary.outcomes.size(); ++i) {
+      if (summary.outcomes[i].reason == EpisodeStatus::kAborted) {
+        aborted.emplace_back(i, &summary.outcomes[i]);
+      }
+    }
+    for (const auto& [index, outcome] : aborted) {
+      log.Warning("episode " + std::to_string(index) + " (seed " + std::to_string(outcome->seed) +
+                  ") aborted after " + std::to_string(outcome->steps) + " steps, not counted: " +
+                  (outcome->message.empty() ? std::string("no reason given") : outcome->message));
+    }
+
+    if (summary.episodes == 0 && !aborted.empty()) {
+      throw ExternalError("all " + std::to_string(aborted.size()) +
+                          " episode(s) were aborted, none was judged; first: " +
+                          (aborted.front().second->message.empty() ? std::string("no reason given")
+                                                                   : aborted.front().second->message));
+    }
+
     // The sensor's verdicts against the environment's own joint: the
     // simulation's (or a simulated robot's) ground truth.
     const SensorAgreement agreement = CompareWithJoint(summary, config.task.success_threshold);
@@ -210,6 +233,16 @@ int RunEvaluate(int argc, char** argv) {
           .Key("reasons").BeginObject();
       for (const auto& [name, n] : summary.reasons) out.Key(name).Integer(n);
       out.EndObject();
+      out.Key("aborted_episodes").BeginArray();
+      for (const auto& [index, outcome] : aborted) {
+        out.BeginObject()
+            .Key("index").Integer(static_cast<long long>(index))
+            .Key("seed").String(std::to_string(outcome->seed))
+            .Key("steps").Integer(outcome->steps)
+            .Key("message").String(outcome->message)
+            .EndObject();
+      }
+      out.EndArray();
       if (sensors) {
         out.Key("sensor").BeginObject()
             .Key("name").String(sensors->info().name)

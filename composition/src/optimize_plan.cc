@@ -140,6 +140,7 @@ void ReadRunOptions(const Invocation& in, Plan* plan) {
   plan->sensor = ReadSensorOptions(in);
   // One worker per robot cell: a cell runs one episode at a time.
   if (plan->robot.Cells() > 0) plan->threads = plan->robot.Cells();
+  plan->threads = SensorWorkers(plan->sensor, plan->threads, plan->robot.Cells());
   plan->command_line = in.command_line;
   plan->log_level = in.log_level;
 }

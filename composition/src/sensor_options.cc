@@ -41,12 +41,29 @@ SensorChoice ReadSensorOptions(const Invocation& in) {
     throw UsageError("--sensor apriltag needs --sensor-config FILE (camera, calibration and tags; "
                      "docs/sensing.md)");
   }
+  if (sensor.kind != SensorChoice::Kind::kAprilTagSim && in.values.count("sensor-pixel-noise") &&
+      !in.values["sensor-pixel-noise"].defaulted()) {
+    throw UsageError("--sensor-pixel-noise needs --sensor apriltag-sim (it is the rendered frames' noise)");
+  }
   sensor.pixel_noise = Get<double>(in, "sensor-pixel-noise");
   if (!std::isfinite(sensor.pixel_noise) || sensor.pixel_noise < 0.0 || sensor.pixel_noise > 50.0) {
     throw UsageError("--sensor-pixel-noise must be in [0, 50] grey levels, got " +
                      FormatExact(sensor.pixel_noise));
   }
   return sensor;
+}
+
+int SensorWorkers(const SensorChoice& sensor, int threads, int robot_cells) {
+  if (sensor.kind != SensorChoice::Kind::kAprilTag) return threads;
+  if (robot_cells > 1) {
+    throw UsageError("--sensor apriltag has one camera, which sees one robot cell: give one namespace "
+                     "in --robots, got " + std::to_string(robot_cells));
+  }
+  if (robot_cells == 0 && threads != 0 && threads != 1) {
+    throw UsageError("--sensor apriltag has one camera, which sees one scene: episodes run one at a "
+                     "time, so --threads must be 1 (or 0), got " + std::to_string(threads));
+  }
+  return 1;
 }
 
 std::string SensorComponent(const SensorChoice& sensor) {

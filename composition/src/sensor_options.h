@@ -32,6 +32,12 @@ void AddSensorOptions(po::options_description& options);
 /// sensor, apriltag without --sensor-config, --sensor-config without a sensor.
 SensorChoice ReadSensorOptions(const Invocation& in);
 
+/// The worker count with this sensor: a live camera (apriltag) sees one
+/// cell, so its episodes run one at a time (1); else `threads` unchanged.
+/// @throws UsageError when --threads above 1 or several --robots cells ask
+///         for more than the camera can see.
+int SensorWorkers(const SensorChoice& sensor, int threads, int robot_cells);
+
 /// The component name: "sensor:apriltag", "sensor:apriltag-sim" (empty for none).
 std::string SensorComponent(const SensorChoice& sensor);
 

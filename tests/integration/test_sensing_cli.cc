@@ -178,6 +178,48 @@ TEST_CASE("sense measures a folder of frames and saves annotated ones", "[integr
   CHECK_FALSE(std::filesystem::exists(dir / "shots" / "frame_000001.png"));
 }
 
+TEST_CASE("evaluate names every aborted episode, and fails when the sensor judged none",
+          "[integration][sensing]") {
+  TempDir dir;
+  FitBase(dir, "drawer");
+  // Tag ids the rendered scene does not hold: every episode is aborted at
+  // its start, none is a policy failure.
+  {
+    std::ofstream config(dir / "other_ids.json");
+    config << R"({"static_tag": {"id": 5, "size": 0.064}, "moving_tag": {"id": 6, "size": 0.064},
+                 "measure": "displacement", "axis": [0, 0, -1], "threshold": 0.18})";
+  }
+  const Outcome blind = Run(dir, "evaluate --task drawer --policy drawer.json --episodes 2 --threads 1 "
+                                 "--sensor apriltag-sim --sensor-config other_ids.json");
+  CHECK(blind.exit_code == 1);
+  CHECK(blind.err.find("episode 0 (seed ") != std::string::npos);
+  CHECK(blind.err.find("episode 1 (seed ") != std::string::npos);
+  CHECK(blind.err.find("static tag 5 not seen") != std::string::npos);
+  CHECK(blind.err.find("all 2 episode(s) were aborted, none was judged") != std::string::npos);
+  CHECK(blind.out.find("succeeded") == std::string::npos);
+
+  // One camera sees one scene: more workers are refused before any episode.
+  SaveCameraCalibration((dir / "camera.yaml").string(), testing::TestIntrinsics(), -1.0);
+  testing::WriteFolder(dir / "frames", {0.0, 0.0, 0.0, 0.0, 0.0});
+  {
+    std::ofstream config(dir / "live.json");
+    config << R"({"camera": {"uri": "images:frames"}, "calibration": "camera.yaml",
+                 "static_tag": {"id": 0, "size": 0.06}, "moving_tag": {"id": 1, "size": 0.06},
+                 "measure": "displacement", "axis": [1, 0, 0], "threshold": 0.05})";
+  }
+  CheckFails(Run(dir, "evaluate --task drawer --policy drawer.json --episodes 2 --threads 2 "
+                      "--sensor apriltag --sensor-config live.json"),
+             2, "evaluate", "--threads must be 1");
+  // The default (one worker per core) becomes one worker.
+  const Outcome live = Run(dir, "evaluate --task drawer --policy drawer.json --episodes 1 "
+                                "--sensor apriltag --sensor-config live.json --format json");
+  INFO("stderr: " << live.err);
+  REQUIRE(live.exit_code == 0);
+  const nlohmann::json result = nlohmann::json::parse(live.out);
+  CHECK(result.at("episodes").get<int>() + result.at("sensor").at("aborted").get<int>() == 1);
+  CHECK(result.at("aborted_episodes").size() == static_cast<std::size_t>(result.at("sensor").at("aborted").get<int>()));
+}
+
 TEST_CASE("the sensor flags and tools refuse bad input with one clear line",
           "[integration][sensing]") {
   TempDir dir;
@@ -188,6 +230,7 @@ TEST_CASE("the sensor flags and tools refuse bad input with one clear line",
   CheckFails(Run(dir, evaluate + "--sensor-config x.json"), 2, "evaluate", "needs --sensor");
   CheckFails(Run(dir, evaluate + "--sensor apriltag-sim --sensor-pixel-noise -1"), 2, "evaluate",
              "--sensor-pixel-noise");
+  CheckFails(Run(dir, evaluate + "--sensor-pixel-noise 7"), 2, "evaluate", "needs --sensor apriltag-sim");
   CheckFails(Run(dir, evaluate + "--sensor apriltag --sensor-config missing.json"), 1, "evaluate",
              "missing.json");
   CheckFails(Run(dir, "sense"), 2, "sense", "--sensor-config");
