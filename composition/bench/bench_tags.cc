@@ -40,16 +40,20 @@ struct Arguments {
   int threads = 2;         // for the throughput figure
   double tag_size = 0.08;  // black square (m)
   bool accuracy = true;
+  double quad_decimate = 1.0;  // detector.quad_decimate of every measurer
 };
 
 void PrintHelp() {
-  std::cout << "usage: bopt-gmm-bench tags [--repeats N] [--threads T] [--tag-size M] [--no-accuracy]\n\n"
+  std::cout << "usage: bopt-gmm-bench tags [--repeats N] [--threads T] [--tag-size M] [--quad-decimate D]\n"
+               "                            [--no-accuracy]\n\n"
                "Times TagMeasurer::Measure (detection + pose of two tags) on synthetic 640x480 and\n"
                "1280x720 frames (N frames each, default 40) on one thread, frames/s on 1 and T\n"
                "threads (default 2, each with its own measurer), then measures reference, displaced\n"
                "and turned frames over 0.3-1.5 m and view angles up to 60 degrees with both pose\n"
                "methods, with and without the corner refinement, and prints the error\n"
-               "distributions (median, 95th percentile, max) per distance band.\n";
+               "distributions (median, 95th percentile, max) per distance band. --quad-decimate D\n"
+               "(default 1) is the detector's: quads found on the image decimated by D, corners\n"
+               "refined on the full one.\n";
 }
 
 CameraIntrinsics Camera(int width, int height, double f) {
@@ -66,8 +70,10 @@ CameraIntrinsics Camera(int width, int height, double f) {
 CameraIntrinsics Vga() { return Camera(640, 480, 600.0); }
 CameraIntrinsics Hd() { return Camera(1280, 720, 900.0); }
 
-AprilTagSensorConfig Config(const CameraIntrinsics& intrinsics, double tag_size, PoseMethod method) {
+AprilTagSensorConfig Config(const CameraIntrinsics& intrinsics, double tag_size, PoseMethod method,
+                            double quad_decimate) {
   AprilTagSensorConfig config;
+  config.detector.quad_decimate = quad_decimate;
   config.intrinsics = intrinsics;
   config.static_tag = {0, tag_size};
   config.moving_tag = {1, tag_size};
@@ -125,7 +131,7 @@ void TimeFrames(const Arguments& args) {
     const std::vector<CameraFrame> frames = TypicalFrames(intrinsics, args.tag_size);
     for (const PoseMethod method : {PoseMethod::kAprilTag, PoseMethod::kIppe}) {
       for (const bool refine : {false, true}) {
-        const AprilTagSensorConfig config = Config(intrinsics, args.tag_size, method);
+        const AprilTagSensorConfig config = Config(intrinsics, args.tag_size, method, args.quad_decimate);
         vision::TagMeasurer measurer(config, refine);
         FrameReport report;
         measurer.Measure(frames[0], &report);  // warm-up
@@ -237,7 +243,7 @@ void Accuracy(const Arguments& args) {
         const CameraFrame shifted = Render(band.intrinsics, {shift.static_tag, shift.moving_moved}, ++seed);
         const CameraFrame turned = Render(band.intrinsics, {turn.static_tag, turn.moving_moved}, ++seed);
         for (std::size_t v = 0; v < variants.size(); ++v) {
-          AprilTagSensorConfig config = Config(band.intrinsics, args.tag_size, variants[v].method);
+          AprilTagSensorConfig config = Config(band.intrinsics, args.tag_size, variants[v].method, args.quad_decimate);
           vision::TagMeasurer measurer(config, variants[v].refine);
           FrameReport r0, r1, r2;
           measurer.Measure(reference, &r0);
@@ -308,6 +314,13 @@ int RunTags(int argc, char** argv) {
       args.tag_size = std::strtod(argv[++i], &end);
       if (end == argv[i] || *end != '\0' || !(args.tag_size > 0.01 && args.tag_size < 0.5)) {
         std::cerr << "bopt-gmm-bench tags: --tag-size needs metres in (0.01, 0.5)\n";
+        return 2;
+      }
+    } else if (std::strcmp(argv[i], "--quad-decimate") == 0 && has_value) {
+      char* end = nullptr;
+      args.quad_decimate = std::strtod(argv[++i], &end);
+      if (end == argv[i] || *end != '\0' || !(args.quad_decimate >= 1.0 && args.quad_decimate <= 8.0)) {
+        std::cerr << "bopt-gmm-bench tags: --quad-decimate needs a number in [1, 8]\n";
         return 2;
       }
     } else if (std::strcmp(argv[i], "--no-accuracy") == 0) {
