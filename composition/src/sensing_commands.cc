@@ -2,6 +2,7 @@
 // AprilTag success sensor's camera before a run (docs/sensing.md).
 
 #include <algorithm>
+#include <cctype>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -43,8 +44,75 @@ const CommandInfo kCalibrateInfo{
         "chessboard images and writes them as the YAML that OpenCV's calibration writes\n"
         "(camera_matrix, distortion_coefficients, image_width, image_height), which a sensor\n"
         "configuration names as its calibration. --board counts inner corners per row x per\n"
-        "column; --square is a square's edge in metres.",
+        "column (2 to 100 each); --square is a square's edge in metres (> 0, at most 1). Views\n"
+        "whose corners lie within 1 px (mean) of an earlier view's are left out as duplicates;\n"
+        "at least 5 distinct views must remain. --output must not be one of the images.",
 };
+
+// Reads --board COLUMNSxROWS: two decimal counts, each within
+// ChessboardOptions' bounds, so no count overflows or allocates a huge board.
+void ParseBoard(const std::string& text, ChessboardOptions* board) {
+  const std::string usage = "--board must be COLUMNSxROWS of inner corners, each " +
+                            std::to_string(ChessboardOptions::kMinInnerCorners) + " to " +
+                            std::to_string(ChessboardOptions::kMaxInnerCorners) + ", e.g. 9x6, got '" + text + "'";
+  const std::size_t x = text.find_first_of("xX");
+  if (x == std::string::npos) throw UsageError(usage);
+  const auto count = [&](const std::string& digits) {
+    // Three digits hold every allowed count; more is out of range anyway.
+    if (digits.empty() || digits.size() > 3 ||
+        !std::all_of(digits.begin(), digits.end(), [](unsigned char c) { return std::isdigit(c) != 0; })) {
+      throw UsageError(usage);
+    }
+    const int value = std::stoi(digits);
+    if (value < ChessboardOptions::kMinInnerCorners || value > ChessboardOptions::kMaxInnerCorners) {
+      throw UsageError(usage);
+    }
+    return value;
+  };
+  board->inner_columns = count(text.substr(0, x));
+  board->inner_rows = count(text.substr(x + 1));
+}
+
+std::string FormatNumber(double value) {
+  std::ostringstream out;
+  out << value;
+  return out.str();
+}
+
+bool HasImageExtension(const std::filesystem::path& file) {
+  std::string extension = file.extension().string();
+  std::transform(extension.begin(), extension.end(), extension.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return extension == ".png" || extension == ".jpg" || extension == ".jpeg" || extension == ".pgm" ||
+         extension == ".bmp";
+}
+
+// Refuses, before any image is read, an --output that is empty, lies in a
+// folder that does not exist, is one of the files in the --images folder,
+// or would be read as an image by the next calibration of that folder.
+void CheckCalibrationOutput(const std::string& output, const std::string& images) {
+  namespace fs = std::filesystem;
+  if (output.empty()) throw UsageError("--output must name a file, got ''");
+  std::error_code ec;
+  const fs::path target(output);
+  const fs::path folder = target.has_parent_path() ? target.parent_path() : fs::path(".");
+  if (!fs::is_directory(folder, ec)) {
+    throw FileWriteError(target, "cannot be the --output output: its folder '" + folder.string() +
+                                     "' does not exist; create it or choose another file");
+  }
+  std::vector<ProtectedInput> inputs;
+  if (fs::is_directory(images, ec)) {
+    for (const fs::directory_entry& entry : fs::directory_iterator(images, ec)) {
+      if (entry.is_regular_file(ec)) inputs.push_back({"--images", entry.path()});
+    }
+    if (HasImageExtension(target) && fs::equivalent(folder, images, ec) && !ec) {
+      throw FileWriteError(target, "cannot be the --output output: it is in the --images folder (" + images +
+                                       ") with an image's extension, so the next calibration would read it; "
+                                       "choose another file");
+    }
+  }
+  CheckOutputTarget("--output", target, inputs);
+}
 
 double Quantile(std::vector<double> values, double q) {
   if (values.empty()) return std::nan("");
@@ -232,29 +300,26 @@ int RunCalibrateCamera(int argc, char** argv) {
         ("images", po::value<std::string>()->value_name("DIR"), "folder of chessboard images")
         ("output", po::value<std::string>()->value_name("FILE"), "calibration YAML to write")
         ("board", po::value<std::string>()->value_name("CxR")->default_value("9x6"),
-         "inner corners per row x per column")
+         "inner corners per row x per column, 2 to 100 each")
         ("square", po::value<double>()->value_name("M")->default_value(0.025, "0.025"),
-         "edge of one square (m)");
+         "edge of one square (m), > 0 and <= 1");
     const Invocation in = Parse(kCalibrateInfo, options, argc, argv);
     if (in.help_printed) return kExitSuccess;
     if (!in.values.count("images")) throw UsageError("--images DIR is required");
     if (!in.values.count("output")) throw UsageError("--output FILE is required");
     ChessboardOptions board;
-    const std::string text = Get<std::string>(in, "board");
-    int columns = 0, rows = 0;
-    char separator = 0, rest = 0;
-    if (std::sscanf(text.c_str(), "%d%c%d%c", &columns, &separator, &rows, &rest) != 3 ||
-        (separator != 'x' && separator != 'X')) {
-      throw UsageError("--board must be COLUMNSxROWS of inner corners, e.g. 9x6, got '" + text + "'");
-    }
-    board.inner_columns = columns;
-    board.inner_rows = rows;
+    ParseBoard(Get<std::string>(in, "board"), &board);
     board.square_size = Get<double>(in, "square");
+    if (!(board.square_size > 0.0) || !(board.square_size <= ChessboardOptions::kMaxSquareSize)) {
+      throw UsageError("--square must be a square's edge in metres, > 0 and <= " +
+                       FormatNumber(ChessboardOptions::kMaxSquareSize) + ", got " + FormatNumber(board.square_size));
+    }
     std::string why;
     if (!board.IsValid(&why)) throw UsageError("--board/--square: " + why);
     const std::string images = Get<std::string>(in, "images");
     const std::string output = Get<std::string>(in, "output");
-    CheckOutputTarget("--output", output, {});
+    // The YAML is written after every image is read: refuse a bad target first.
+    CheckCalibrationOutput(output, images);
     const CalibrationResult result = CalibrateCamera(images, board);
     SaveCameraCalibration(output, result.intrinsics, result.rms_reprojection_error);
     std::cout << result.Report() << "wrote " << output << "\n";

@@ -16,6 +16,7 @@
 #include <nlohmann/json.hpp>
 
 #include "adapters/temp_dir.h"
+#include "adapters/vision/drawn_chessboard.h"
 #include "adapters/vision/drawn_tags.h"
 #include "boptgmm/adapters/vision/apriltag_sensor.h"
 #include "integration/run_cli.h"
@@ -207,6 +208,64 @@ TEST_CASE("the sensor flags and tools refuse bad input with one clear line",
              "empty");
   CheckFails(Run(dir, "calibrate-camera --images empty --output cam.yaml --board 9by6"), 2,
              "calibrate-camera", "--board");
+  CHECK_FALSE(std::filesystem::exists(dir / "cam.yaml"));
+}
+
+TEST_CASE("calibrate-camera bounds --board and --square, guards --output and ends its report's lines",
+          "[integration][sensing]") {
+  TempDir dir;
+  std::filesystem::create_directories(dir / "chess");
+  testing::WriteChessboardViews(dir / "chess", ChessboardOptions{}, 7);
+  const std::string calibrate = "calibrate-camera --images chess ";
+  const std::string name = "calibrate-camera";
+  // Counts that overflow an int or would allocate a huge board are usage errors naming the value.
+  CheckFails(Run(dir, calibrate + "--output cam.yaml --board 99999999999x6"), 2, name, "'99999999999x6'");
+  CheckFails(Run(dir, calibrate + "--output cam.yaml --board 100000x100000"), 2, name, "'100000x100000'");
+  CheckFails(Run(dir, calibrate + "--output cam.yaml --board 101x6"), 2, name, "2 to 100");
+  CheckFails(Run(dir, calibrate + "--output cam.yaml --board -9x6"), 2, name, "--board");
+  CheckFails(Run(dir, calibrate + "--output cam.yaml --square 1e308"), 2, name, "--square");
+  CheckFails(Run(dir, calibrate + "--output cam.yaml --square 0"), 2, name, "--square");
+  CheckFails(Run(dir, calibrate + "--output cam.yaml --square 1.5"), 2, name, "<= 1");
+  const Outcome help = Run(dir, "calibrate-camera --help");
+  CHECK(help.exit_code == 0);
+  CHECK(help.out.find("2 to 100") != std::string::npos);
+
+  // An output that is one of the images, or would be read as one next time, is refused.
+  const std::string view0 = ReadText(dir / "chess" / "view0.png");
+  CheckFails(Run(dir, calibrate + "--output chess/view0.png"), 1, name, "--images");
+  CHECK(ReadText(dir / "chess" / "view0.png") == view0);
+  CheckFails(Run(dir, calibrate + "--output chess/new.png"), 1, name, "--images folder");
+  CheckFails(Run(dir, calibrate + "--output ''"), 2, name, "--output");
+  // Before any image is read: the folder below holds one that cannot be decoded.
+  std::filesystem::create_directories(dir / "broken");
+  testing::WriteText(dir / "broken" / "x.png", "not a PNG");
+  CheckFails(Run(dir, "calibrate-camera --images broken --output nofolder/cam.yaml"), 1, name, "nofolder");
+  CHECK_FALSE(std::filesystem::exists(dir / "cam.yaml"));
+
+  // The report's lines end; "wrote" starts its own.
+  const Outcome ok = Run(dir, calibrate + "--output cam.yaml");
+  INFO(ok.err);
+  CHECK(ok.exit_code == 0);
+  CHECK(ok.out.find("over 7 images\nwrote cam.yaml\n") != std::string::npos);
+  testing::WriteText(dir / "chess" / "zz_blank.pgm", "P5\n640 480\n255\n" + std::string(640 * 480, '\x80'));
+  const Outcome with_rejected = Run(dir, calibrate + "--output cam.yaml");
+  CHECK(with_rejected.exit_code == 0);
+  CHECK(with_rejected.out.find("no chessboard found in 1: zz_blank.pgm\nwrote cam.yaml\n") != std::string::npos);
+}
+
+TEST_CASE("calibrate-camera refuses duplicate views and names an image over OpenCV's pixel limit, in one line",
+          "[integration][sensing]") {
+  TempDir dir;
+  const std::string name = "calibrate-camera";
+  std::filesystem::create_directories(dir / "same");
+  testing::WriteChessboardViews(dir / "same", ChessboardOptions{}, 1);
+  for (int i = 1; i < 6; ++i) {
+    std::filesystem::copy_file(dir / "same" / "view0.png", dir / "same" / ("view0_" + std::to_string(i) + ".png"));
+  }
+  CheckFails(Run(dir, "calibrate-camera --images same --output cam.yaml"), 1, name, "1 distinct views");
+  std::filesystem::create_directories(dir / "bomb");
+  testing::WritePngHeaderOnly(dir / "bomb" / "a_bomb.png", 60000, 60000);
+  CheckFails(Run(dir, "calibrate-camera --images bomb --output cam.yaml"), 1, name, "a_bomb.png");
   CHECK_FALSE(std::filesystem::exists(dir / "cam.yaml"));
 }
 

@@ -1,7 +1,12 @@
 // Camera calibration files (the YAML OpenCV's calibration sample and ROS's
 // camera_calibration write) and calibration from chessboard images.
 
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <climits>
 #include <cmath>
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <iomanip>
@@ -64,14 +69,98 @@ std::vector<double> ReadMatrix(const cv::FileNode& node, const std::string& file
   return values;
 }
 
+// Largest image_width or image_height read: far above any camera, far below
+// where width × height would overflow.
+constexpr int kMaxImageSide = 100000;
+
 int ReadPositiveInt(const cv::FileNode& node, const std::string& file, const std::string& field) {
   if (node.empty() || node.isNone()) {
     throw SensorConfigError("calibration file '" + file + "': " + field + " is missing");
   }
-  if (!node.isInt() || static_cast<int>(node) <= 0) {
-    throw SensorConfigError("calibration file '" + file + "': " + field + " must be a positive integer");
+  if (!node.isInt() || static_cast<int>(node) <= 0 || static_cast<int>(node) > kMaxImageSide) {
+    throw SensorConfigError("calibration file '" + file + "': " + field + " must be an integer in [1, " +
+                            std::to_string(kMaxImageSide) + "]");
   }
   return static_cast<int>(node);
+}
+
+bool IsWordChar(char c) { return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '_'; }
+
+// The end of a real's tail from `i` on: its digits, '.', and an exponent.
+std::size_t SkipRealTail(const std::string& text, std::size_t i) {
+  while (i < text.size()) {
+    const char c = text[i];
+    const bool exponent_sign = (c == '+' || c == '-') && (text[i - 1] == 'e' || text[i - 1] == 'E');
+    if (std::isdigit(static_cast<unsigned char>(c)) == 0 && c != '.' && c != 'e' && c != 'E' && !exponent_sign) break;
+    ++i;
+  }
+  return i;
+}
+
+// FileStorage reads an integer with strtol and keeps it as an int, so
+// 4294967936 arrives as 640 with nothing to tell. The text is checked
+// instead: every integer literal outside quotes and comments must fit an
+// int. The error names the key before it (a YAML or JSON key, or an XML
+// tag) and the line.
+void CheckIntegersFitInt(const std::string& text, const std::string& file) {
+  std::string key = "(no key)";
+  int line = 1;
+  std::size_t i = 0;
+  const auto next_non_space = [&](std::size_t from) {
+    while (from < text.size() && (text[from] == ' ' || text[from] == '\t')) ++from;
+    return from < text.size() ? text[from] : '\0';
+  };
+  while (i < text.size()) {
+    const char c = text[i];
+    if (c == '\n') {
+      ++line;
+      ++i;
+    } else if (c == '#') {
+      while (i < text.size() && text[i] != '\n') ++i;
+    } else if (c == '"' || c == '\'') {
+      const std::size_t close = text.find(c, i + 1);
+      const std::size_t end = close == std::string::npos ? text.size() : close;
+      const std::string quoted = text.substr(i + 1, end - i - 1);
+      line += static_cast<int>(std::count(quoted.begin(), quoted.end(), '\n'));
+      i = end == text.size() ? end : end + 1;
+      if (next_non_space(i) == ':') key = quoted;
+    } else if (c == '<' && i + 1 < text.size() && IsWordChar(text[i + 1])) {
+      std::size_t end = i + 1;
+      while (end < text.size() && IsWordChar(text[end])) ++end;
+      key = text.substr(i + 1, end - i - 1);
+      i = end;
+    } else if (std::isdigit(static_cast<unsigned char>(c)) != 0 ||
+               ((c == '-' || c == '+') && i + 1 < text.size() &&
+                std::isdigit(static_cast<unsigned char>(text[i + 1])) != 0)) {
+      std::size_t end = i + 1;
+      while (end < text.size() && IsWordChar(text[end])) ++end;
+      const bool real = end < text.size() && (text[end] == '.' || text[end] == 'e' || text[end] == 'E');
+      const std::string literal = text.substr(i, end - i);
+      // A real's fraction and exponent are not integers of their own.
+      if (real) end = SkipRealTail(text, end);
+      const bool digits_only = std::all_of(literal.begin() + (c == '-' || c == '+' ? 1 : 0), literal.end(),
+                                           [](char d) { return std::isdigit(static_cast<unsigned char>(d)) != 0; });
+      if (!real && digits_only) {
+        errno = 0;
+        const long long value = std::strtoll(literal.c_str(), nullptr, 10);
+        if (errno == ERANGE || value < INT_MIN || value > INT_MAX) {
+          throw SensorConfigError("calibration file '" + file + "': " + key + " (line " + std::to_string(line) +
+                                  ") is " + literal + ", which does not fit an integer in [" +
+                                  std::to_string(INT_MIN) + ", " + std::to_string(INT_MAX) + "]");
+        }
+      }
+      i = end;
+    } else if (c == '.' && i + 1 < text.size() && std::isdigit(static_cast<unsigned char>(text[i + 1])) != 0) {
+      i = SkipRealTail(text, i);
+    } else if (IsWordChar(c)) {
+      std::size_t end = i;
+      while (end < text.size() && (IsWordChar(text[end]) || text[end] == '-')) ++end;
+      if (next_non_space(end) == ':') key = text.substr(i, end - i);
+      i = end;
+    } else {
+      ++i;
+    }
+  }
 }
 
 }  // namespace
@@ -86,6 +175,8 @@ CameraIntrinsics LoadCameraCalibration(const std::string& path) {
   text << in.rdbuf();
   if (!in.good() && !in.eof()) throw SensorConfigError("calibration file '" + path + "' cannot be read");
   std::string contents = text.str();
+  // Before the directive below is added, so the lines named are the file's.
+  CheckIntegersFitInt(contents, path);
   // ROS writes the YAML without OpenCV's "%YAML:1.0" directive, which
   // FileStorage needs to tell YAML from XML and JSON.
   const bool xml_or_json = contents.find_first_not_of(" \t\r\n") != std::string::npos &&
@@ -175,12 +266,14 @@ bool ChessboardOptions::IsValid(std::string* error) const {
     if (error != nullptr) *error = why;
     return false;
   };
-  if (inner_columns < 2 || inner_rows < 2) {
-    return fail("the chessboard needs >= 2 inner corners per row and per column, got " +
+  if (inner_columns < kMinInnerCorners || inner_rows < kMinInnerCorners || inner_columns > kMaxInnerCorners ||
+      inner_rows > kMaxInnerCorners) {
+    return fail("the chessboard needs " + std::to_string(kMinInnerCorners) + " to " +
+                std::to_string(kMaxInnerCorners) + " inner corners per row and per column, got " +
                 std::to_string(inner_columns) + "x" + std::to_string(inner_rows));
   }
-  if (!(square_size > 0.0) || !std::isfinite(square_size)) {
-    return fail("square_size must be finite and > 0 m, got " + Precise(square_size));
+  if (!(square_size > 0.0) || !(square_size <= kMaxSquareSize)) {
+    return fail("square_size must be > 0 and <= " + Precise(kMaxSquareSize) + " m, got " + Precise(square_size));
   }
   return true;
 }
@@ -194,13 +287,30 @@ std::string CalibrationResult::Report() const {
   out << std::setprecision(6) << "distortion (k1 k2 p1 p2 k3)";
   for (double d : intrinsics.distortion) out << " " << d;
   out << "\n" << std::setprecision(3) << "RMS reprojection error " << rms_reprojection_error << " px over "
-      << images_used << " images";
+      << images_used << " images\n";
   if (!rejected.empty()) {
-    out << "\nno chessboard found in " << rejected.size() << ":";
+    out << "no chessboard found in " << rejected.size() << ":";
     for (const std::string& name : rejected) out << " " << name;
+    out << "\n";
+  }
+  if (!duplicates.empty()) {
+    out << "left out as duplicate views " << duplicates.size() << ":";
+    for (const std::string& name : duplicates) out << " " << name;
+    out << "\n";
   }
   return out.str();
 }
+
+namespace {
+
+// The mean distance (pixels) between two views' corresponding corners.
+double MeanCornerDistance(const std::vector<cv::Point2f>& a, const std::vector<cv::Point2f>& b) {
+  double sum = 0.0;
+  for (std::size_t i = 0; i < a.size(); ++i) sum += std::hypot(a[i].x - b[i].x, a[i].y - b[i].y);
+  return sum / static_cast<double>(a.size());
+}
+
+}  // namespace
 
 CalibrationResult CalibrateCamera(const std::string& folder, const ChessboardOptions& options) {
   std::string why;
@@ -223,11 +333,14 @@ CalibrationResult CalibrateCamera(const std::string& folder, const ChessboardOpt
   CalibrationResult result;
   std::vector<std::vector<cv::Point3f>> object_points;
   std::vector<std::vector<cv::Point2f>> image_points;
+  std::vector<std::string> used_files;
   cv::Size size;
   std::string first_file;
   for (const std::filesystem::path& file : files) {
-    const cv::Mat image = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
-    if (image.empty()) throw SensorConfigError("calibration image '" + file.string() + "' cannot be decoded");
+    cv::Mat image;
+    if (const std::string why_not = vision::ReadGrayImage(file, &image); !why_not.empty()) {
+      throw SensorConfigError("calibration image '" + file.string() + "' " + why_not);
+    }
     if (size.area() == 0) {
       size = image.size();
       first_file = file.filename().string();
@@ -244,15 +357,33 @@ CalibrationResult CalibrateCamera(const std::string& folder, const ChessboardOpt
     }
     cv::cornerSubPix(image, corners, cv::Size(11, 11), cv::Size(-1, -1),
                      cv::TermCriteria(cv::TermCriteria::EPS + cv::TermCriteria::COUNT, 50, 1e-4));
+    // The same pose twice adds no constraint, only weight: keep the first.
+    const auto same = std::find_if(image_points.begin(), image_points.end(), [&](const auto& earlier) {
+      return MeanCornerDistance(earlier, corners) < CalibrationResult::kDuplicateViewPixels;
+    });
+    if (same != image_points.end()) {
+      result.duplicates.push_back(file.filename().string() + " (as " +
+                                  used_files[static_cast<std::size_t>(same - image_points.begin())] + ")");
+      continue;
+    }
     image_points.push_back(std::move(corners));
     object_points.push_back(board);
+    used_files.push_back(file.filename().string());
   }
   result.images_used = static_cast<int>(image_points.size());
-  if (result.images_used < 5) {
-    throw SensorConfigError("calibration folder '" + folder + "': the " + std::to_string(options.inner_columns) +
-                            "x" + std::to_string(options.inner_rows) + " chessboard was found in " +
-                            std::to_string(result.images_used) + " of " + std::to_string(files.size()) +
-                            " images; at least 5 are needed");
+  if (result.images_used < CalibrationResult::kMinDistinctViews) {
+    const int found = result.images_used + static_cast<int>(result.duplicates.size());
+    std::string message = "calibration folder '" + folder + "': the " + std::to_string(options.inner_columns) +
+                          "x" + std::to_string(options.inner_rows) + " chessboard was found in " +
+                          std::to_string(found) + " of " + std::to_string(files.size()) + " images";
+    if (!result.duplicates.empty()) {
+      message += ", " + std::to_string(result.images_used) + " distinct views (corners moved by < " +
+                 Precise(CalibrationResult::kDuplicateViewPixels) + " px mean in";
+      for (const std::string& duplicate : result.duplicates) message += " " + duplicate;
+      message += ")";
+    }
+    throw SensorConfigError(message + "; at least " + std::to_string(CalibrationResult::kMinDistinctViews) +
+                            " distinct views are needed");
   }
   cv::Mat k;
   cv::Mat d;

@@ -7,6 +7,7 @@
 #include <cmath>
 #include <filesystem>
 #include <memory>
+#include <mutex>
 #include <sstream>
 #include <string>
 #include <system_error>
@@ -14,6 +15,7 @@
 #include <vector>
 
 #include <opencv2/core.hpp>
+#include <opencv2/core/utils/logger.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/videoio.hpp>
@@ -47,6 +49,50 @@ std::vector<std::filesystem::path> ListImageFiles(const std::string& folder) {
   std::sort(files.begin(), files.end(),
             [](const fs::path& a, const fs::path& b) { return a.filename() < b.filename(); });
   return files;
+}
+
+namespace {
+
+// Silences OpenCV's log while at least one decode runs. The level is
+// global: a count keeps overlapping decodes on several threads from
+// restoring it early or restoring "silent" for good.
+class QuietOpenCvLog {
+ public:
+  QuietOpenCvLog() {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (active_++ == 0) saved_ = cv::utils::logging::setLogLevel(cv::utils::logging::LOG_LEVEL_SILENT);
+  }
+  ~QuietOpenCvLog() {
+    const std::lock_guard<std::mutex> lock(mutex_);
+    if (--active_ == 0) cv::utils::logging::setLogLevel(saved_);
+  }
+  QuietOpenCvLog(const QuietOpenCvLog&) = delete;
+  QuietOpenCvLog& operator=(const QuietOpenCvLog&) = delete;
+
+ private:
+  static inline std::mutex mutex_;
+  static inline int active_ = 0;
+  static inline cv::utils::logging::LogLevel saved_ = cv::utils::logging::LOG_LEVEL_WARNING;
+};
+
+}  // namespace
+
+std::string ReadGrayImage(const std::filesystem::path& file, cv::Mat* image) {
+  const QuietOpenCvLog quiet;
+  try {
+    *image = cv::imread(file.string(), cv::IMREAD_GRAYSCALE);
+  } catch (const cv::Exception& e) {
+    // imread throws for a header it refuses, e.g. one claiming more pixels
+    // than it will allocate.
+    image->release();
+    if (e.err.find("CV_IO_MAX_IMAGE_PIXELS") != std::string::npos) {
+      return "cannot be decoded: its header claims more pixels than OpenCV's limit "
+             "(CV_IO_MAX_IMAGE_PIXELS, 2^30 unless set in the environment)";
+    }
+    return "cannot be decoded: " + e.err;
+  }
+  if (image->empty()) return "cannot be decoded";
+  return "";
 }
 
 void StoreGray(const cv::Mat& image, const std::string& what, CameraFrame* frame) {
@@ -229,8 +275,9 @@ class ImageFolderSource final : public CameraSource {
   bool DoRead(CameraFrame* frame) override {
     if (next_ >= files_.size()) return false;
     const std::string file = files_[next_].string();
-    image_ = cv::imread(file, cv::IMREAD_GRAYSCALE);
-    if (image_.empty()) throw SensorUnavailable("image '" + file + "' cannot be decoded");
+    if (const std::string why = vision::ReadGrayImage(files_[next_], &image_); !why.empty()) {
+      throw SensorUnavailable("image '" + file + "' " + why);
+    }
     vision::StoreGray(image_, "image '" + file + "'", frame);
     frame->time = std::chrono::duration<double>(static_cast<double>(next_) / fps_);
     frame->sequence = static_cast<std::int64_t>(next_);

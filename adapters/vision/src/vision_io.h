@@ -18,6 +18,13 @@ namespace boptgmm::vision {
 // when it does not exist or cannot be read.
 std::vector<std::filesystem::path> ListImageFiles(const std::string& folder);
 
+// Decodes the image file `file` in grey into *image. Returns "" when it
+// did, else why not ("cannot be decoded", or OpenCV's refusal of the file,
+// e.g. a size over its pixel limit) for the caller to put after the file's
+// name in its own error. OpenCV's log lines about a bad file are silenced
+// meanwhile: the caller's error says it once.
+std::string ReadGrayImage(const std::filesystem::path& file, cv::Mat* image);
+
 // Writes `image` (8-bit grey, BGR or BGRA) as grey into frame->gray, reusing
 // its buffer, and sets width and height. @throws SensorUnavailable for
 // another depth or channel count (`what` names the image).

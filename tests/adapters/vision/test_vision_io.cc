@@ -2,7 +2,10 @@
 // device), calibration files and chessboard calibration, the sensor
 // configuration file. Bad input must give an error naming what and where.
 
+#include <unistd.h>
+
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <functional>
 #include <string>
@@ -16,6 +19,7 @@
 #include <opencv2/videoio.hpp>
 
 #include "adapters/temp_dir.h"
+#include "adapters/vision/drawn_chessboard.h"
 #include "boptgmm/adapters/vision/apriltag_sensor.h"
 #include "boptgmm/adapters/vision/sensor_tools.h"
 
@@ -23,6 +27,8 @@ namespace boptgmm {
 namespace {
 
 using Catch::Matchers::Contains;
+using testing::RenderChessboard;
+using testing::Rotation;
 using testing::TempDir;
 using testing::WriteText;
 
@@ -42,6 +48,24 @@ std::unique_ptr<CameraSource> Open(const std::string& uri, double images_fps = 3
   config.uri = uri;
   config.images_fps = images_fps;
   return OpenCameraSource(config);
+}
+
+// What `f` writes to file descriptor 2 (OpenCV's and libpng's log lines go
+// there directly, not through std::cerr).
+std::string StderrOf(const std::function<void()>& f, const std::filesystem::path& scratch) {
+  std::fflush(stderr);
+  const int saved = ::dup(2);
+  std::FILE* sink = std::fopen(scratch.c_str(), "w");
+  ::dup2(::fileno(sink), 2);
+  try {
+    f();
+  } catch (...) {
+  }
+  std::fflush(stderr);
+  ::dup2(saved, 2);
+  ::close(saved);
+  std::fclose(sink);
+  return testing::ReadText(scratch);
 }
 
 TEST_CASE("An image folder is read in name order, in grey, at index / images_fps", "[adapters][vision]") {
@@ -76,6 +100,30 @@ TEST_CASE("A folder image that cannot be decoded is named in the error", "[adapt
   REQUIRE(source->Read(&frame));
   CHECK_THAT(MessageOf<SensorUnavailable>([&] { source->Read(&frame); }),
              Contains("001.png") && Contains("cannot be decoded"));
+}
+
+TEST_CASE("A folder image over OpenCV's pixel limit is named in the error", "[adapters][vision]") {
+  TempDir dir;
+  testing::WritePngHeaderOnly(dir / "a_bomb.png", 60000, 60000);
+  const auto source = Open("images:" + dir.path().string());
+  CameraFrame frame;
+  CHECK_THAT(MessageOf<SensorUnavailable>([&] { source->Read(&frame); }),
+             Contains("a_bomb.png") && Contains("cannot be decoded") && Contains("CV_IO_MAX_IMAGE_PIXELS"));
+}
+
+TEST_CASE("A folder image gone after listing gives the adapter's error and no OpenCV log line", "[adapters][vision]") {
+  TempDir dir;
+  std::filesystem::create_directory(dir / "frames");
+  cv::imwrite((dir / "frames" / "000.png").string(), cv::Mat(48, 64, CV_8UC1, cv::Scalar(20)));
+  const auto source = Open("images:" + (dir / "frames").string());
+  std::filesystem::remove(dir / "frames" / "000.png");
+  CameraFrame frame;
+  std::string message;
+  // OpenCV would log "imread_(...): can't open/read file" as a warning.
+  const std::string logged = StderrOf(
+      [&] { message = MessageOf<SensorUnavailable>([&] { source->Read(&frame); }); }, dir / "stderr.txt");
+  CHECK_THAT(message, Contains("000.png") && Contains("cannot be decoded"));
+  CHECK(logged.empty());
 }
 
 TEST_CASE("Sources that cannot be opened say which and why", "[adapters][vision]") {
@@ -205,53 +253,88 @@ TEST_CASE("A missing or corrupt calibration file names the file and the field", 
              Contains("d3.yaml") && Contains("distortion needs 0, 4, 5 or 8"));
   CHECK_THAT(message("skew.yaml", size + "camera_matrix:\n  rows: 3\n  cols: 3\n  data: [600, 2, 320, 0, 600, 240, 0, 0, 1]\n"),
              Contains("no skew"));
+  CHECK_THAT(message("big_size.yaml", "image_width: 640\nimage_height: 100001\n" + good_k + good_d),
+             Contains("big_size.yaml") && Contains("image_height must be an integer in [1, 100000]"));
   CHECK_THAT(message("outside.yaml", size + "camera_matrix:\n  rows: 3\n  cols: 3\n  data: [600, 0, 900, 0, 600, 240, 0, 0, 1]\n"),
              Contains("outside.yaml") && Contains("principal point"));
 }
 
-// Renders a chessboard of `options` seen by the pinhole camera `k` (no
-// distortion) from rotation `R_camera_board` and the board centre at
-// `p_camera_centre`: the board is warped at twice the resolution by its
-// plane's homography and averaged down, which antialiases its edges.
-cv::Mat RenderChessboard(const ChessboardOptions& options, const cv::Matx33d& k, const cv::Matx33d& R_camera_board,
-                         const cv::Vec3d& p_camera_centre, cv::Size size) {
-  const int px = 80;  // texture pixels per square
-  const int squares_x = options.inner_columns + 1;
-  const int squares_y = options.inner_rows + 1;
-  cv::Mat texture(px * (squares_y + 2), px * (squares_x + 2), CV_8UC1, cv::Scalar(255));
-  for (int r = 0; r < squares_y; ++r) {
-    for (int c = 0; c < squares_x; ++c) {
-      if ((r + c) % 2 == 0) texture(cv::Rect(px * (c + 1), px * (r + 1), px, px)).setTo(cv::Scalar(0));
-    }
-  }
-  // Board (X, Y in m, inner corner (0, 0) at the origin) → texture pixel
-  // centres: the first inner corner is the edge between texture pixels
-  // 2px − 1 and 2px.
-  const double s = options.square_size;
-  const cv::Matx33d board_to_texture(px / s, 0, 2 * px - 0.5, 0, px / s, 2 * px - 0.5, 0, 0, 1);
-  const cv::Vec3d centre(0.5 * s * (options.inner_columns - 1), 0.5 * s * (options.inner_rows - 1), 0.0);
-  const cv::Vec3d t = p_camera_centre - R_camera_board * centre;
-  const cv::Matx33d board_to_camera(R_camera_board(0, 0), R_camera_board(0, 1), t[0], R_camera_board(1, 0),
-                                    R_camera_board(1, 1), t[1], R_camera_board(2, 0), R_camera_board(2, 1), t[2]);
-  // Twice the resolution: x2 = 2x + 0.5 in pixel-centre coordinates.
-  const cv::Matx33d upscale(2, 0, 0.5, 0, 2, 0.5, 0, 0, 1);
-  const cv::Matx33d H = upscale * k * board_to_camera * board_to_texture.inv();
-  cv::Mat big;
-  cv::warpPerspective(texture, big, cv::Mat(H), cv::Size(2 * size.width, 2 * size.height), cv::INTER_LINEAR,
-                      cv::BORDER_CONSTANT, cv::Scalar(140));
-  cv::Mat image;
-  cv::resize(big, image, size, 0, 0, cv::INTER_AREA);
-  return image;
+TEST_CASE("Calibration integers that do not fit an int are refused, not wrapped", "[adapters][vision]") {
+  TempDir dir;
+  const std::string good_k = "camera_matrix:\n  rows: 3\n  cols: 3\n  data: [600, 0, 320, 0, 600, 240, 0, 0, 1]\n";
+  const auto message = [&](const std::string& name, const std::string& text) {
+    WriteText(dir / name, text);
+    return MessageOf<SensorConfigError>([&] { LoadCameraCalibration((dir / name).string()); });
+  };
+  // Each wraps to a plausible value when read as a 32-bit int.
+  CHECK_THAT(message("w.yaml", "image_width: 4294967936\nimage_height: 480\n" + good_k),
+             Contains("w.yaml") && Contains("image_width (line 1) is 4294967936"));
+  CHECK_THAT(message("w2.yaml", "image_width: 99999999999\nimage_height: 480\n" + good_k),
+             Contains("image_width") && Contains("99999999999"));
+  CHECK_THAT(message("h.yaml", "image_width: 640\nimage_height: -4294966816\n" + good_k),
+             Contains("h.yaml") && Contains("image_height (line 2) is -4294966816"));
+  CHECK_THAT(message("rows.yaml", "image_width: 640\nimage_height: 480\ncamera_matrix:\n  rows: 4294967299\n"
+                                  "  cols: 3\n  data: [600, 0, 320, 0, 600, 240, 0, 0, 1]\n"),
+             Contains("rows.yaml") && Contains("rows (line 4) is 4294967299"));
+  CHECK_THAT(message("data.yaml", "image_width: 640\nimage_height: 480\ncamera_matrix:\n  rows: 3\n  cols: 3\n"
+                                  "  data: [4294967896, 0, 320, 0, 600, 240, 0, 0, 1]\n"),
+             Contains("data (line 6) is 4294967896"));
+  // Reals with long fractions or exponents, and numbers in quoted strings, are not integers.
+  WriteText(dir / "fine.yaml", "calibration_time: \"99999999999999\"\nimage_width: 640\nimage_height: 480\n"
+                               "camera_matrix:\n  rows: 3\n  cols: 3\n"
+                               "  data: [600.12345678901234567, 0, 3.2e+02, 0, 600, 240, 0, 0, 1]\n");
+  const CameraIntrinsics fine = LoadCameraCalibration((dir / "fine.yaml").string());
+  CHECK(fine.width == 640);
+  CHECK(fine.fx == Approx(600.12345678901234567));
+  CHECK(fine.cx == 320.0);
 }
 
-cv::Matx33d Rotation(double rx_degrees, double ry_degrees, double rz_degrees) {
-  cv::Matx33d R;
-  cv::Rodrigues(cv::Vec3d(0, 0, rz_degrees * CV_PI / 180), R);
-  cv::Matx33d Rx;
-  cv::Rodrigues(cv::Vec3d(rx_degrees * CV_PI / 180, 0, 0), Rx);
-  cv::Matx33d Ry;
-  cv::Rodrigues(cv::Vec3d(0, ry_degrees * CV_PI / 180, 0), Ry);
-  return Rx * Ry * R;
+TEST_CASE("Chessboard options bound the corner counts and the square edge", "[adapters][vision]") {
+  std::string why;
+  CHECK(ChessboardOptions{.inner_columns = 100, .inner_rows = 2, .square_size = 1.0}.IsValid(&why));
+  CHECK_FALSE(ChessboardOptions{.inner_columns = 101, .inner_rows = 6, .square_size = 0.025}.IsValid(&why));
+  CHECK_THAT(why, Contains("2 to 100") && Contains("101x6"));
+  CHECK_FALSE(ChessboardOptions{.inner_columns = 9, .inner_rows = 100000, .square_size = 0.025}.IsValid(&why));
+  CHECK_THAT(why, Contains("9x100000"));
+  CHECK_FALSE(ChessboardOptions{.inner_columns = 9, .inner_rows = 6, .square_size = 1e308}.IsValid(&why));
+  CHECK_THAT(why, Contains("square_size") && Contains("1e+308"));
+  CHECK_FALSE(ChessboardOptions{.inner_columns = 9, .inner_rows = 6, .square_size = 0.0}.IsValid(&why));
+  CHECK_FALSE(ChessboardOptions{.inner_columns = 9, .inner_rows = 6, .square_size = std::nan("")}.IsValid(&why));
+}
+
+TEST_CASE("Chessboard calibration leaves out duplicate views and needs 5 distinct ones", "[adapters][vision]") {
+  TempDir dir;
+  const ChessboardOptions options{.inner_columns = 9, .inner_rows = 6, .square_size = 0.025};
+  // Six copies of one view: a "calibration" with a tiny RMS and no meaning.
+  std::filesystem::create_directory(dir / "same");
+  testing::WriteChessboardViews(dir / "same", options, 2);
+  for (int i = 0; i < 6; ++i) {
+    std::filesystem::copy_file(dir / "same" / "view1.png", dir / "same" / ("copy" + std::to_string(i) + ".png"));
+  }
+  std::filesystem::remove(dir / "same" / "view1.png");
+  std::filesystem::remove(dir / "same" / "view0.png");
+  CHECK_THAT(MessageOf<SensorConfigError>([&] { CalibrateCamera((dir / "same").string(), options); }),
+             Contains("found in 6 of 6 images, 1 distinct views") && Contains("copy5.png (as copy0.png)") &&
+                 Contains("at least 5 distinct views"));
+
+  // Ten distinct views and two copies: the copies are left out and named.
+  std::filesystem::create_directory(dir / "mixed");
+  testing::WriteChessboardViews(dir / "mixed", options, 10);
+  std::filesystem::copy_file(dir / "mixed" / "view3.png", dir / "mixed" / "view3_again.png");
+  std::filesystem::copy_file(dir / "mixed" / "view7.png", dir / "mixed" / "view7_again.png");
+  const CalibrationResult result = CalibrateCamera((dir / "mixed").string(), options);
+  CHECK(result.images_used == 10);
+  CHECK(result.duplicates ==
+        std::vector<std::string>{"view3_again.png (as view3.png)", "view7_again.png (as view7.png)"});
+  CHECK_THAT(result.Report(), Contains("left out as duplicate views 2: view3_again.png (as view3.png)"));
+  CHECK(result.intrinsics.fx == Approx(605.0).epsilon(0.002));
+}
+
+TEST_CASE("Chessboard calibration names an image over OpenCV's pixel limit", "[adapters][vision]") {
+  TempDir dir;
+  testing::WritePngHeaderOnly(dir / "a_bomb.png", 60000, 60000);
+  CHECK_THAT(MessageOf<SensorConfigError>([&] { CalibrateCamera(dir.path().string(), ChessboardOptions{}); }),
+             Contains("a_bomb.png") && Contains("CV_IO_MAX_IMAGE_PIXELS"));
 }
 
 TEST_CASE("Chessboard calibration recovers the intrinsics of rendered views", "[adapters][vision]") {
@@ -293,6 +376,10 @@ TEST_CASE("Chessboard calibration recovers the intrinsics of rendered views", "[
   CHECK(result.rms_reprojection_error < 0.2);
   CHECK(result.intrinsics.distortion.size() == 5);
   CHECK_THAT(result.Report(), Contains("zz_blank.png"));
+  // Every line of the report ends, so what a caller prints next starts a line.
+  CHECK_THAT(result.Report(), Contains("over 10 images\nno chessboard found in 1: zz_blank.png\n"));
+  CHECK(result.Report().back() == '\n');
+  CHECK(result.duplicates.empty());
 
   // The result saves and loads as a calibration file.
   SaveCameraCalibration((dir / "out.yaml").string(), result.intrinsics, result.rms_reprojection_error);

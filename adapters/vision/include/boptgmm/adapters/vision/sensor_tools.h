@@ -90,10 +90,18 @@ class SensorMonitor {
 
 /// The chessboard a calibration looks for.
 struct ChessboardOptions {
-  /// Inner corners per row and per column (≥ 2 each).
+  /// Bounds IsValid enforces: a printed board with more than 100 inner
+  /// corners a side is not something findChessboardCorners can resolve in a
+  /// camera image, and a bigger count would only allocate a huge board.
+  static constexpr int kMinInnerCorners = 2;
+  static constexpr int kMaxInnerCorners = 100;
+  /// A square's edge is a physical length: above 0, at most 1 m.
+  static constexpr double kMaxSquareSize = 1.0;
+
+  /// Inner corners per row and per column, each in [2, 100].
   int inner_columns = 9;
   int inner_rows = 6;
-  /// Edge of one square (m).
+  /// Edge of one square (m), in (0, 1].
   double square_size = 0.025;
 
   bool IsValid(std::string* error) const;
@@ -101,21 +109,36 @@ struct ChessboardOptions {
 
 /// What CalibrateCamera found.
 struct CalibrationResult {
+  /// Views that count as one: two views whose detected corners differ by
+  /// less than this mean distance (pixels) show the board from the same
+  /// pose, and a set of such views constrains nothing.
+  static constexpr double kDuplicateViewPixels = 1.0;
+  /// Distinct views (with the board found) a calibration needs.
+  static constexpr int kMinDistinctViews = 5;
+
   CameraIntrinsics intrinsics;
   /// RMS reprojection error over all corners (pixels).
   double rms_reprojection_error = 0.0;
+  /// Distinct views the calibration used.
   int images_used = 0;
   /// Images without a chessboard found, by file name.
   std::vector<std::string> rejected;
-  /// A few lines for a person: fx fy cx cy, distortion, RMS, images.
+  /// Images left out as duplicates of an earlier view, as
+  /// "<file> (as <earlier file>)".
+  std::vector<std::string> duplicates;
+  /// A few lines for a person, each ending in a newline: fx fy cx cy,
+  /// distortion, RMS, images, the rejected and duplicate ones.
   std::string Report() const;
 };
 
 /// Calibrates intrinsics and distortion (k1 k2 p1 p2 k3) from every image
-/// in `folder` (sorted by name) showing the chessboard.
+/// in `folder` (sorted by name) showing the chessboard. A view whose corners
+/// lie within kDuplicateViewPixels (mean) of an earlier view's is left out
+/// and listed in `duplicates`.
 /// @throws InvalidArgument for invalid options; SensorConfigError when the
-///         folder cannot be read, the images differ in size, or fewer than 5
-///         show the board.
+///         folder cannot be read, an image cannot be decoded (named), the
+///         images differ in size, or fewer than 5 distinct views show the
+///         board.
 CalibrationResult CalibrateCamera(const std::string& folder, const ChessboardOptions& options);
 
 }  // namespace boptgmm
