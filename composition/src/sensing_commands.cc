@@ -133,7 +133,7 @@ std::string Fixed(double value, int digits) {
 
 // One frame as a line for a person.
 std::string FrameLine(const FrameReport& report, double progress, const std::string& unit,
-                      bool have_reference) {
+                      bool have_reference, const CameraIntrinsics& calibrated) {
   std::ostringstream line;
   line << "frame " << report.sequence << "  t " << Fixed(report.time, 3) << " s  ";
   if (report.problem == SensingProblem::kNone) {
@@ -141,6 +141,10 @@ std::string FrameLine(const FrameReport& report, double progress, const std::str
     if (have_reference) line << "  progress " << (progress >= 0 ? "+" : "") << Fixed(progress, 4) << " " << unit;
   } else {
     line << "INVALID " << ToString(report.problem);
+    if (report.problem == SensingProblem::kWrongFrameSize) {
+      line << " (" << report.width << "x" << report.height << ", calibrated " << calibrated.width << "x"
+           << calibrated.height << ")";
+    }
   }
   line << "  tags";
   if (report.tags.empty()) line << " none";
@@ -184,6 +188,8 @@ int RunSense(int argc, char** argv) {
       throw UsageError("--annotate-every must be in [1, 1e6], got " + std::to_string(every));
     }
     const bool json = IsJsonFormat(Get<std::string>(in, "format"));
+    // A bad configuration is said before any folder is made.
+    const AprilTagSensorConfig config = LoadSensorConfig(Get<std::string>(in, "sensor-config"));
     std::string annotate;
     if (in.values.count("annotate")) {
       annotate = Get<std::string>(in, "annotate");
@@ -194,7 +200,6 @@ int RunSense(int argc, char** argv) {
                          error.message() + ")");
       }
     }
-    const AprilTagSensorConfig config = LoadSensorConfig(Get<std::string>(in, "sensor-config"));
     const std::string unit = config.progress_unit();
     SignalStopRequest signals;
     SensorMonitor monitor(config);
@@ -227,7 +232,9 @@ int RunSense(int argc, char** argv) {
             .Key("frame").Integer(report.sequence)
             .Key("time").Number(report.time)
             .Key("valid").Bool(valid)
-            .Key("problem").String(ToString(report.problem));
+            .Key("problem").String(ToString(report.problem))
+            .Key("width").Integer(report.width)
+            .Key("height").Integer(report.height);
         if (valid) out.Key("coordinate").Number(report.coordinate).Key("progress").Number(progress);
         out.Key("detection_ms").Number(report.detection_ms).Key("tags").BeginArray();
         for (const TagSighting& tag : report.tags) {
@@ -241,7 +248,7 @@ int RunSense(int argc, char** argv) {
         out.EndArray().EndObject();
         std::cout << out.str() << "\n";
       } else {
-        std::cout << FrameLine(report, progress, unit, have_reference) << "\n";
+        std::cout << FrameLine(report, progress, unit, have_reference, config.intrinsics) << "\n";
       }
       if (!annotate.empty() && (frames - 1) % every == 0) {
         char name[64];

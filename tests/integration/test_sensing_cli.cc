@@ -179,6 +179,41 @@ TEST_CASE("sense measures a folder of frames and saves annotated ones", "[integr
   CHECK_FALSE(std::filesystem::exists(dir / "shots" / "frame_000001.png"));
 }
 
+TEST_CASE("sense names a frame's size against the calibrated one, and makes no folder for a bad config",
+          "[integration][sensing]") {
+  TempDir dir;
+  testing::WriteFolder(dir / "frames", {0.0, 0.01});
+  CameraIntrinsics hd = testing::TestIntrinsics();
+  hd.width = 1280;
+  hd.height = 720;
+  SaveCameraCalibration((dir / "hd.yaml").string(), hd, -1.0);
+  {
+    std::ofstream config(dir / "sensor.json");
+    config << R"({"camera": {"uri": "images:frames"}, "calibration": "hd.yaml",
+                 "static_tag": {"id": 0, "size": 0.06}, "moving_tag": {"id": 1, "size": 0.06},
+                 "measure": "displacement", "axis": [1, 0, 0], "threshold": 0.05})";
+  }
+  const Outcome text = Run(dir, "sense --sensor-config sensor.json");
+  INFO("stdout: " << text.out << "stderr: " << text.err);
+  CHECK(text.exit_code == 0);
+  CHECK(text.out.find("INVALID wrong_frame_size (640x480, calibrated 1280x720)") != std::string::npos);
+  CHECK(text.out.find("wrong_frame_size: 2 frames") != std::string::npos);
+  const Outcome json = Run(dir, "sense --sensor-config sensor.json --format json --frames 1");
+  REQUIRE(json.exit_code == 0);
+  const nlohmann::json frame = nlohmann::json::parse(json.out.substr(0, json.out.find('\n')));
+  CHECK(frame.at("problem") == "wrong_frame_size");
+  CHECK(frame.at("width") == 640);
+  CHECK(frame.at("height") == 480);
+
+  // The configuration is read before --annotate's folder is made.
+  {
+    std::ofstream config(dir / "bad.json");
+    config << R"({"camera": {"uri": "images:frames"}, "calibration": "hd.yaml", "window": 0})";
+  }
+  CheckFails(Run(dir, "sense --sensor-config bad.json --annotate shots"), 1, "sense", "bad.json");
+  CHECK_FALSE(std::filesystem::exists(dir / "shots"));
+}
+
 TEST_CASE("evaluate names every aborted episode, and fails when the sensor judged none",
           "[integration][sensing]") {
   TempDir dir;

@@ -263,6 +263,8 @@ void TagMeasurer::Measure(const CameraFrame& frame, FrameReport* report) {
   const auto started = std::chrono::steady_clock::now();
   report->sequence = frame.sequence;
   report->time = frame.time.count();
+  report->width = frame.width;
+  report->height = frame.height;
   report->problem = SensingProblem::kNone;
   report->coordinate = 0.0;
   report->R_static_moving.setIdentity();

@@ -344,22 +344,8 @@ TEST_CASE("Chessboard calibration recovers the intrinsics of rendered views", "[
   const double fy = 598.0;
   const double cx = 324.5;
   const double cy = 236.0;
-  const cv::Matx33d k(fx, 0, cx, 0, fy, cy, 0, 0, 1);
-  struct View {
-    double rx, ry, rz;
-    cv::Vec3d p;
-  };
-  const std::vector<View> views = {
-      {0, 0, 0, {0, 0, 0.55}},          {28, 0, 5, {0.01, 0, 0.6}},      {-28, 0, -5, {0, 0.02, 0.6}},
-      {0, 28, 0, {-0.02, 0, 0.6}},      {0, -28, 10, {0.02, 0.01, 0.6}}, {20, 20, 0, {0.05, 0.03, 0.65}},
-      {-20, 15, -10, {-0.05, 0.02, 0.5}}, {15, -20, 15, {0.04, -0.04, 0.65}}, {-15, -25, 0, {-0.04, -0.03, 0.6}},
-      {30, 10, -15, {0, 0.05, 0.7}},
-  };
-  for (std::size_t i = 0; i < views.size(); ++i) {
-    const View& v = views[i];
-    const cv::Mat image = RenderChessboard(options, k, Rotation(v.rx, v.ry, v.rz), v.p, cv::Size(640, 480));
-    cv::imwrite((dir / ("view" + std::to_string(i) + ".png")).string(), image);
-  }
+  // The views WriteChessboardViews renders, at these intrinsics.
+  testing::WriteChessboardViews(dir.path(), options);
   cv::imwrite((dir / "zz_blank.png").string(), cv::Mat(480, 640, CV_8UC1, cv::Scalar(128)));
 
   const CalibrationResult result = CalibrateCamera(dir.path().string(), options);

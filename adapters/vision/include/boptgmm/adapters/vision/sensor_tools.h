@@ -42,6 +42,9 @@ struct TagSighting {
 struct FrameReport {
   std::int64_t sequence = 0;
   double time = 0.0;
+  /// The frame's size (pixels), as the camera delivered it.
+  int width = 0;
+  int height = 0;
   /// kNone when both tags gave a plausible relative pose.
   SensingProblem problem = SensingProblem::kNoFrame;
   /// The moving tag's coordinate in the static tag's frame: its position
