@@ -71,11 +71,15 @@ struct SensorAgreement {
   int missed_successes = 0;
   // measured − joint progress (m or rad), per judged episode.
   std::vector<double> errors;
+  // Indices (into the summary's outcomes) of the judged episodes whose
+  // verdict differs from the joint's, in episode order.
+  std::vector<std::size_t> disagreements;
 };
 
 SensorAgreement CompareWithJoint(const EvaluationSummary& summary, double joint_threshold) {
   SensorAgreement agreement;
-  for (const EpisodeOutcome& outcome : summary.outcomes) {
+  for (std::size_t i = 0; i < summary.outcomes.size(); ++i) {
+    const EpisodeOutcome& outcome = summary.outcomes[i];
     if (outcome.reason == EpisodeStatus::kAborted || outcome.reason == EpisodeStatus::kSimulationError ||
         !std::isfinite(outcome.measured_progress)) {
       continue;
@@ -84,10 +88,9 @@ SensorAgreement CompareWithJoint(const EvaluationSummary& summary, double joint_
     const bool joint_success = outcome.final_progress >= joint_threshold;
     if (joint_success == outcome.success()) {
       ++agreement.agree;
-    } else if (outcome.success()) {
-      ++agreement.false_successes;
     } else {
-      ++agreement.missed_successes;
+      ++(outcome.success() ? agreement.false_successes : agreement.missed_successes);
+      agreement.disagreements.push_back(i);
     }
     agreement.errors.push_back(outcome.measured_progress - outcome.final_progress);
   }
@@ -255,7 +258,18 @@ int RunEvaluate(int argc, char** argv) {
             .Key("error_median").Number(Median(agreement.errors))
             .Key("abs_error_p95").Number(AbsQuantile(agreement.errors, 0.95))
             .Key("abs_error_max").Number(AbsQuantile(agreement.errors, 1.0))
-            .EndObject();
+            .Key("disagreements").BeginArray();
+        for (const std::size_t i : agreement.disagreements) {
+          const EpisodeOutcome& outcome = summary.outcomes[i];
+          out.BeginObject()
+              .Key("index").Integer(static_cast<long long>(i))
+              .Key("seed").String(std::to_string(outcome.seed))
+              .Key("sensor_success").Bool(outcome.success())
+              .Key("measured_progress").Number(outcome.measured_progress)
+              .Key("joint_progress").Number(outcome.final_progress)
+              .EndObject();
+        }
+        out.EndArray().EndObject();
       }
       out.EndObject();
       std::cout << out.str() << "\n";
@@ -272,6 +286,13 @@ int RunEvaluate(int argc, char** argv) {
                   << " " << unit << ", 95 % within " << Format(AbsQuantile(agreement.errors, 0.95))
                   << " " << unit << ", max " << Format(AbsQuantile(agreement.errors, 1.0)) << " "
                   << unit << "\n";
+        for (const std::size_t i : agreement.disagreements) {
+          const EpisodeOutcome& outcome = summary.outcomes[i];
+          std::cout << "  episode " << i << " (seed " << outcome.seed << "): the sensor says "
+                    << (outcome.success() ? "success" : "failure") << " at " << Format(outcome.measured_progress)
+                    << " " << unit << ", the joint ended at " << Format(outcome.final_progress) << " " << unit
+                    << " (threshold " << Format(config.task.success_threshold) << ")\n";
+        }
       }
     }
     return kExitSuccess;

@@ -107,6 +107,54 @@ TEST_CASE("evaluate --sensor apriltag-sim measures the hatch's slide and the doo
   }
 }
 
+TEST_CASE("evaluate lists every episode whose sensed verdict differs from the joint's",
+          "[integration][sensing]") {
+  TempDir dir;
+  FitBase(dir, "hatch");
+  // The hatch's scene tags, but a threshold of 0.10 m where the joint's is
+  // 0.15 m: a sensed success stops the slide near 0.105 m, which the joint
+  // counts as a failure.
+  {
+    std::ofstream config(dir / "low.json");
+    config << R"({"static_tag": {"id": 0, "size": 0.08}, "moving_tag": {"id": 1, "size": 0.08},
+                 "measure": "displacement", "axis": [1, 0, 0], "threshold": 0.10,
+                 "window": 3, "sample_every_steps": 3, "detector": {"quad_decimate": 2}})";
+  }
+  const std::string evaluate = "evaluate --task hatch --policy hatch.json --episodes 4 --seed 5 --threads 2 "
+                               "--sensor apriltag-sim --sensor-config low.json";
+  const Outcome outcome = Run(dir, evaluate + " --format json");
+  INFO("stderr: " << outcome.err);
+  REQUIRE(outcome.exit_code == 0);
+  const nlohmann::json sensor = nlohmann::json::parse(outcome.out).at("sensor");
+  const nlohmann::json& disagreements = sensor.at("disagreements");
+  REQUIRE(sensor.at("false_successes").get<int>() >= 1);
+  CHECK(sensor.at("missed_successes") == 0);
+  CHECK(disagreements.size() == sensor.at("false_successes").get<std::size_t>());
+  CHECK(sensor.at("agree_with_joint").get<std::size_t>() + disagreements.size() ==
+        sensor.at("judged").get<std::size_t>());
+  int previous = -1;
+  for (const nlohmann::json& d : disagreements) {
+    INFO(d.dump());
+    CHECK(d.at("index").get<int>() > previous);
+    previous = d.at("index").get<int>();
+    CHECK(d.at("sensor_success") == true);
+    CHECK(d.at("measured_progress").get<double>() >= 0.10);
+    CHECK(d.at("joint_progress").get<double>() < 0.15);
+    // The sensor measured the slide the joint reports, to 2 mm.
+    CHECK(d.at("measured_progress").get<double>() ==
+          Approx(d.at("joint_progress").get<double>()).margin(0.002));
+  }
+
+  // The text report names each of them with its seed.
+  const Outcome text = Run(dir, evaluate);
+  REQUIRE(text.exit_code == 0);
+  const nlohmann::json& first = disagreements.front();
+  CHECK(text.out.find("  episode " + std::to_string(first.at("index").get<int>()) + " (seed " +
+                      first.at("seed").get<std::string>() + "): the sensor says success at ") !=
+        std::string::npos);
+  CHECK(text.out.find("(threshold 0.15)") != std::string::npos);
+}
+
 TEST_CASE("optimize --sensor apriltag-sim stores every episode's measured progress",
           "[integration][sensing]") {
   TempDir dir;
