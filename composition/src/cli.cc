@@ -12,7 +12,6 @@
 #include "boptgmm/adapters/files/file_error.h"
 
 namespace boptgmm::cli {
-namespace {
 
 std::string ShellQuote(std::string_view arg) {
   const bool plain = !arg.empty() && arg.find_first_not_of(
@@ -30,6 +29,8 @@ std::string ShellQuote(std::string_view arg) {
   quoted += '\'';
   return quoted;
 }
+
+namespace {
 
 std::string JoinCommandLine(int argc, char** argv) {
   std::string line = "bopt-gmm";

@@ -99,6 +99,10 @@ std::string FormatVector(const Eigen::VectorXd& values, int significant = 4);
 /// The shortest text that reads back to the same double.
 std::string FormatExact(double value);
 
+/// `arg` as one shell word: unchanged when it holds only safe characters,
+/// else in single quotes.
+std::string ShellQuote(std::string_view arg);
+
 /// A compact one-line JSON writer for command output (nlohmann_json stays
 /// private to the files adapter). Numbers are written exactly; non-finite
 /// ones as null.

@@ -204,8 +204,10 @@ void AddComponents(ComponentGraph& graph, Wiring& w, Plan& plan) {
             [&] { w.use_case.reset(); });
 }
 
+// The command that continues this run as it ran: on the same robot, judged
+// by the same sensor (run options are not stored with the run).
 std::string ResumeCommand(const Plan& plan) {
-  return "bopt-gmm resume --db " + plan.db + " --run " + plan.run;
+  return "bopt-gmm resume --db " + ShellQuote(plan.db) + " --run " + plan.run + plan.run_flags;
 }
 
 void PrintOutcome(const Plan& plan, const OptimizeSummary& outcome) {

@@ -123,6 +123,40 @@ RunConfiguration Plan::Extra() const {
   return extra;
 }
 
+namespace {
+
+// The flags among the run options that `in` set (on the command line or
+// from a config file), rendered back as flags. Their names come from the
+// option declarations themselves, so a new robot or sensor flag is repeated
+// without a list to keep in step. --db and --format are not repeated: the
+// resume command names the database itself, and the format is the caller's.
+std::string RunFlagsToRepeat(const Invocation& in) {
+  po::options_description run_options;
+  AddRunOptions(run_options);
+  std::string flags;
+  for (const auto& option : run_options.options()) {
+    const std::string& name = option->long_name();
+    if (name == "db" || name == "format") continue;
+    const auto found = in.values.find(name);
+    if (found == in.values.end() || found->second.empty() || found->second.defaulted()) continue;
+    const boost::any& value = found->second.value();
+    if (const auto* text = boost::any_cast<std::string>(&value)) {
+      flags += " --" + name + " " + ShellQuote(*text);
+    } else if (const auto* integer = boost::any_cast<int>(&value)) {
+      flags += " --" + name + " " + std::to_string(*integer);
+    } else if (const auto* number = boost::any_cast<double>(&value)) {
+      flags += " --" + name + " " + FormatExact(*number);
+    } else if (const auto* on = boost::any_cast<bool>(&value)) {
+      if (*on) flags += " --" + name;
+    } else {
+      throw InvalidArgument("RunFlagsToRepeat: --" + name + " has a type it cannot render");
+    }
+  }
+  return flags;
+}
+
+}  // namespace
+
 void ReadRunOptions(const Invocation& in, Plan* plan) {
   plan->db = Get<std::string>(in, "db");
   plan->threads = Get<int>(in, "threads");
@@ -142,6 +176,7 @@ void ReadRunOptions(const Invocation& in, Plan* plan) {
   if (plan->robot.Cells() > 0) plan->threads = plan->robot.Cells();
   plan->threads = SensorWorkers(plan->sensor, plan->threads, plan->robot.Cells());
   plan->command_line = in.command_line;
+  plan->run_flags = RunFlagsToRepeat(in);
   plan->log_level = in.log_level;
 }
 

@@ -59,6 +59,11 @@ struct Plan {
   EmOptions base_em;
   std::uint64_t fit_seed = 0;
   std::string command_line;
+  // The run options this invocation set (robot, sensor, threads,
+  // synchronous), as flags with a leading space each: what a printed resume
+  // command repeats so the run continues on the same robot, judged by the
+  // same sensor. Empty when all are at their defaults.
+  std::string run_flags;
   LogLevel log_level = LogLevel::kWarning;
 
   bool NeedsDemonstrations() const {
@@ -69,7 +74,8 @@ struct Plan {
   RunConfiguration Extra() const;
 };
 
-/// Fills the run options (--db, --threads, --synchronous, --format, the robot) of a plan.
+/// Fills the run options (--db, --threads, --synchronous, --format, the
+/// robot, the sensor) of a plan.
 /// @throws UsageError naming the flag for a value out of range.
 void ReadRunOptions(const Invocation& in, Plan* plan);
 
