@@ -94,8 +94,15 @@ AprilTagSensorConfig SensorConfigFor(const SensorChoice& sensor, const MujocoEnv
     config.window = 3;
     config.sample_every_steps = 3;
     // Quads found on the half-size image, corners refined on the full one:
-    // a quarter less time per frame, the same error (docs/sensing.md).
+    // detection 4x faster (docs/performance.md); the rehearsal's agreement
+    // figures (docs/sensing.md) are measured with it.
     config.detector.quad_decimate = 2.0;
+    // A blind stretch is waited out for the whole episode: the simulated
+    // finger hides a tag for seconds on some approaches, and a simulated
+    // episode run again repeats exactly, so aborting it would only stop the
+    // run at the same episode. Start and Finish must still see both tags.
+    // A --sensor-config file rehearses a real cell's grace period.
+    config.grace_seconds = task.controller.horizon / task.controller.control_rate_hz;
   }
   config.camera = {};
   return config;

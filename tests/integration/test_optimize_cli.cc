@@ -8,6 +8,7 @@
 #include <unistd.h>
 
 #include <algorithm>
+#include <cmath>
 #include <chrono>
 #include <cstring>
 #include <fstream>
@@ -124,7 +125,8 @@ int StoredEpisodes(const TempDir& dir) {
 // stored its first episode (the first one also before that, during start-up),
 // so the kills land anywhere in the run — in an episode, a commit, an ask, a
 // tell, a refit or a deep evaluation — whatever the machine's speed.
-void KillAndResume(const std::string& run, int count, int min_evaluations) {
+void KillAndResume(const std::string& run, int count, int min_evaluations,
+                   const std::string& resume_flags = " --threads 2") {
   TempDir reference_dir;
   REQUIRE(RunCli(reference_dir, run).exit_code == 0);
   const RunHistory reference = Load(reference_dir, "short");
@@ -137,7 +139,7 @@ void KillAndResume(const std::string& run, int count, int min_evaluations) {
   for (int attempt = 0; kills < count && attempt < 10 * count; ++attempt) {
     const int before = StoredEpisodes(dir);
     const pid_t pid =
-        Spawn(dir, before < 0 ? run : "resume --run short --threads 2", "attempt.log");
+        Spawn(dir, before < 0 ? run : "resume --run short" + resume_flags, "attempt.log");
     int status = 0;
     bool exited = false;
     for (int poll = 0; poll < 2000 && !exited && StoredEpisodes(dir) <= before; ++poll) {
@@ -157,7 +159,7 @@ void KillAndResume(const std::string& run, int count, int min_evaluations) {
   }
   CHECK(kills >= count);
   CHECK(Load(dir, "short").run.status != RunStatus::kFinished);
-  const CliOutcome last = RunCli(dir, "resume --run short");
+  const CliOutcome last = RunCli(dir, "resume --run short" + resume_flags);
   INFO(last.err);
   REQUIRE(last.exit_code == 0);
   const RunHistory after = Load(dir, "short");
@@ -181,6 +183,59 @@ TEST_CASE("kill -9 of the online-GMM baseline loses and repeats nothing",
       "--online-eval-interval 3 --deep-eval-episodes 8 --demo-count 6 --seed 3 --run short "
       "--threads 2",
       20, 3);
+}
+
+TEST_CASE("kill -9 of a run judged by the rendered-scene sensor loses and repeats nothing",
+          "[integration][optimize][reliability][sensing]") {
+  // Every episode's verdict and measured progress come from the AprilTag
+  // sensor on rendered frames; resumed with the same sensor flags, the
+  // history is the uninterrupted run's, measured progress bit for bit.
+  KillAndResume(
+      "optimize --task hatch --episodes 12 --eval-episodes 4 --deep-eval-episodes 2 --seed 2 "
+      "--run short --threads 2 --sensor apriltag-sim",
+      4, 1, " --threads 2 --sensor apriltag-sim");
+}
+
+TEST_CASE("SIGINT's resume command repeats the robot and sensor flags, and continues the run as it ran",
+          "[integration][optimize][sensing]") {
+  const std::string run =
+      "optimize --task hatch --episodes 24 --eval-episodes 4 --deep-eval-episodes 2 --seed 2 "
+      "--run short --threads 2 --sensor apriltag-sim --sensor-pixel-noise 3 --synchronous normal";
+  // Trial 4's approach hides the moving tag behind the finger for more than
+  // 2 s: apriltag-sim waits a blind stretch out (its grace is the episode's
+  // length), so the run finishes instead of stopping at that episode.
+  TempDir reference_dir;
+  const CliOutcome uninterrupted = RunCli(reference_dir, run);
+  INFO(uninterrupted.err);
+  REQUIRE(uninterrupted.exit_code == 0);
+  const RunHistory reference = Load(reference_dir, "short");
+  CHECK(reference.aborted.empty());
+
+  TempDir dir;
+  const pid_t pid = Spawn(dir, run, "run.log");
+  for (int i = 0; i < 6000 && StoredEpisodes(dir) < 6; ++i) {
+    std::this_thread::sleep_for(std::chrono::milliseconds(5));
+  }
+  kill(pid, SIGINT);
+  const int code = Wait(pid);
+  const std::string log = ReadFile(dir / "run.log");
+  INFO(log);
+  REQUIRE(code == 130);
+  REQUIRE(Load(dir, "short").episodes.size() < reference.episodes.size());
+  // Every run option that was set, and nothing after it.
+  const std::string expected =
+      "bopt-gmm resume --db runs.db --run short --threads 2 --synchronous normal --sensor apriltag-sim "
+      "--sensor-pixel-noise 3\n";
+  REQUIRE(log.find(expected) != std::string::npos);
+  // The printed command, run as it is, judges the rest with the same sensor:
+  // the history is the uninterrupted run's, measured progress bit for bit.
+  const std::string printed = expected.substr(std::string("bopt-gmm ").size());
+  const CliOutcome resumed = RunCli(dir, printed.substr(0, printed.size() - 1));
+  INFO(resumed.err);
+  REQUIRE(resumed.exit_code == 0);
+  const RunHistory after = Load(dir, "short");
+  RequireSameOutcomes(reference, after);
+  for (const EpisodeRecord& episode : after.episodes) CHECK(std::isfinite(episode.measured_progress));
 }
 
 TEST_CASE("SIGINT stops after the running episodes and prints the resume command",
