@@ -3,6 +3,7 @@ add_library(boptgmm_application
   src/ports.cc
   src/run_ports.cc
   src/sensing_ports.cc
+  src/sensor_agreement.cc
   src/optimize_settings.cc
   src/optimize_run.cc
   src/run_replay.cc

@@ -12,6 +12,7 @@
 #include "boptgmm/adapters/mujoco/episode_csv.h"
 #include "boptgmm/adapters/mujoco/mujoco_tasks.h"
 #include "boptgmm/application/episodes.h"
+#include "boptgmm/application/sensor_agreement.h"
 #include "boptgmm/infrastructure/atomic_file.h"
 #include "cli.h"
 #include "optimize_commands.h"
@@ -59,57 +60,6 @@ po::options_description Options() {
   AddRobotOptions(options, /*with_operator=*/false);
   AddSensorOptions(options);
   return options;
-}
-
-// How a success sensor's verdicts compare with the simulator's own joint,
-// over the episodes it judged (rehearsing a real run on the simulation).
-struct SensorAgreement {
-  int judged = 0;
-  int agree = 0;
-  // Sensor verdict success, joint below the threshold, and vice versa.
-  int false_successes = 0;
-  int missed_successes = 0;
-  // measured − joint progress (m or rad), per judged episode.
-  std::vector<double> errors;
-  // Indices (into the summary's outcomes) of the judged episodes whose
-  // verdict differs from the joint's, in episode order.
-  std::vector<std::size_t> disagreements;
-};
-
-SensorAgreement CompareWithJoint(const EvaluationSummary& summary, double joint_threshold) {
-  SensorAgreement agreement;
-  for (std::size_t i = 0; i < summary.outcomes.size(); ++i) {
-    const EpisodeOutcome& outcome = summary.outcomes[i];
-    if (outcome.reason == EpisodeStatus::kAborted || outcome.reason == EpisodeStatus::kSimulationError ||
-        !std::isfinite(outcome.measured_progress)) {
-      continue;
-    }
-    ++agreement.judged;
-    const bool joint_success = outcome.final_progress >= joint_threshold;
-    if (joint_success == outcome.success()) {
-      ++agreement.agree;
-    } else {
-      ++(outcome.success() ? agreement.false_successes : agreement.missed_successes);
-      agreement.disagreements.push_back(i);
-    }
-    agreement.errors.push_back(outcome.measured_progress - outcome.final_progress);
-  }
-  return agreement;
-}
-
-double AbsQuantile(std::vector<double> values, double q) {
-  if (values.empty()) return std::nan("");
-  for (double& v : values) v = std::abs(v);
-  std::sort(values.begin(), values.end());
-  const auto index = static_cast<std::size_t>(std::ceil(q * static_cast<double>(values.size())) - 1);
-  return values[std::min(index, values.size() - 1)];
-}
-
-double Median(std::vector<double> values) {
-  if (values.empty()) return std::nan("");
-  std::sort(values.begin(), values.end());
-  const std::size_t n = values.size();
-  return n % 2 == 1 ? values[n / 2] : 0.5 * (values[n / 2 - 1] + values[n / 2]);
 }
 
 }  // namespace
@@ -252,12 +202,14 @@ int RunEvaluate(int argc, char** argv) {
             .Key("unit").String(unit)
             .Key("aborted").Integer(summary.aborted)
             .Key("judged").Integer(agreement.judged)
+            .Key("without_joint").Integer(agreement.without_joint)
+            .Key("compared_with_joint").Integer(agreement.compared)
             .Key("agree_with_joint").Integer(agreement.agree)
             .Key("false_successes").Integer(agreement.false_successes)
             .Key("missed_successes").Integer(agreement.missed_successes)
-            .Key("error_median").Number(Median(agreement.errors))
-            .Key("abs_error_p95").Number(AbsQuantile(agreement.errors, 0.95))
-            .Key("abs_error_max").Number(AbsQuantile(agreement.errors, 1.0))
+            .Key("error_median").Number(agreement.ErrorMedian())
+            .Key("abs_error_p95").Number(agreement.AbsErrorQuantile(0.95))
+            .Key("abs_error_max").Number(agreement.AbsErrorQuantile(1.0))
             .Key("disagreements").BeginArray();
         for (const std::size_t i : agreement.disagreements) {
           const EpisodeOutcome& outcome = summary.outcomes[i];
@@ -277,15 +229,23 @@ int RunEvaluate(int argc, char** argv) {
       std::cout << config.task.name << ": " << summary.Report() << "\n";
       if (sensors) {
         std::cout << "sensor " << sensors->info().name << ": judged " << agreement.judged
-                  << " episodes (" << summary.aborted << " aborted attempts); the verdict agrees "
-                  << "with the simulator's joint on " << agreement.agree << " ("
-                  << Format(agreement.judged > 0 ? 100.0 * agreement.agree / agreement.judged : 0.0)
-                  << " %), false successes " << agreement.false_successes << ", missed "
-                  << agreement.missed_successes << "\n"
-                  << "  progress error (measured - joint): median " << Format(Median(agreement.errors))
-                  << " " << unit << ", 95 % within " << Format(AbsQuantile(agreement.errors, 0.95))
-                  << " " << unit << ", max " << Format(AbsQuantile(agreement.errors, 1.0)) << " "
-                  << unit << "\n";
+                  << " episodes (" << summary.aborted << " aborted attempts)";
+        if (agreement.compared == 0 && agreement.judged > 0) {
+          // A real robot without a joint reading: nothing to compare with.
+          std::cout << "; the robot reported no joint progress, so the verdicts are not compared\n";
+        } else {
+          std::cout << "; the verdict agrees with the environment's joint on " << agreement.agree << " of "
+                    << agreement.compared << " ("
+                    << Format(agreement.compared > 0 ? 100.0 * agreement.agree / agreement.compared : 0.0)
+                    << " %), false successes " << agreement.false_successes << ", missed "
+                    << agreement.missed_successes;
+          if (agreement.without_joint > 0) {
+            std::cout << "; " << agreement.without_joint << " without a joint reading not compared";
+          }
+          std::cout << "\n  progress error (measured - joint): median " << Format(agreement.ErrorMedian()) << " "
+                    << unit << ", 95 % within " << Format(agreement.AbsErrorQuantile(0.95)) << " " << unit
+                    << ", max " << Format(agreement.AbsErrorQuantile(1.0)) << " " << unit << "\n";
+        }
         for (const std::size_t i : agreement.disagreements) {
           const EpisodeOutcome& outcome = summary.outcomes[i];
           std::cout << "  episode " << i << " (seed " << outcome.seed << "): the sensor says "
