@@ -17,6 +17,7 @@
 #include "boptgmm/infrastructure/atomic_file.h"
 #include "boptgmm/infrastructure/signals.h"
 #include "cli.h"
+#include "sensor_options.h"
 #include "sensing_commands.h"
 
 namespace boptgmm::cli {
@@ -189,7 +190,7 @@ int RunSense(int argc, char** argv) {
     }
     const bool json = IsJsonFormat(Get<std::string>(in, "format"));
     // A bad configuration is said before any folder is made.
-    const AprilTagSensorConfig config = LoadSensorConfig(Get<std::string>(in, "sensor-config"));
+    const AprilTagSensorConfig config = LoadCameraSensorConfig(Get<std::string>(in, "sensor-config"));
     std::string annotate;
     if (in.values.count("annotate")) {
       annotate = Get<std::string>(in, "annotate");

@@ -15,7 +15,8 @@ void AddSensorOptions(po::options_description& options) {
        "(the same sensor on frames rendered from the simulated scene, to rehearse a real run)")
       ("sensor-config", po::value<std::string>()->value_name("FILE"),
        "sensor configuration JSON (camera, calibration, tags, axis, threshold); required with "
-       "--sensor apriltag, optional with apriltag-sim (its tags must match the rendered scene's)")
+       "--sensor apriltag; optional with apriltag-sim, where its tags, measure and axis must be "
+       "the rendered scene's and it sets every field (unset ones take a real cell's defaults)")
       ("sensor-pixel-noise", po::value<double>()->value_name("G")->default_value(2.0, "2"),
        "with --sensor apriltag-sim: standard deviation of the rendered frames' pixel noise "
        "(grey levels, 0-50)");
@@ -75,11 +76,63 @@ std::string SensorComponent(const SensorChoice& sensor) {
   return "";
 }
 
+namespace {
+
+std::string Vector(const Eigen::Vector3d& v) {
+  return "(" + FormatExact(v.x()) + ", " + FormatExact(v.y()) + ", " + FormatExact(v.z()) + ")";
+}
+
+// A file given with apriltag-sim must describe the tags the scene shows:
+// other sizes scale every measurement (a wrong verdict, not an invalid
+// one), another measure or axis measures something else.
+void CheckMatchesScene(const AprilTagSensorConfig& config, const std::string& path, const std::string& task) {
+  const SceneTagLayout layout = DefaultSceneTagLayout(task);
+  const auto refuse = [&](const std::string& field, const std::string& file_value, const std::string& scene_value) {
+    throw SensorConfigError("sensor config '" + path + "': " + field + " is " + file_value + ", but the " + task +
+                            " scene that --sensor apriltag-sim renders has " + scene_value +
+                            " (docs/tasks.md, Tags); leave --sensor-config out to use the scene's own");
+  };
+  if (config.static_tag.id != layout.static_tag_id) {
+    refuse("static_tag.id", std::to_string(config.static_tag.id), std::to_string(layout.static_tag_id));
+  }
+  if (config.moving_tag.id != layout.moving_tag_id) {
+    refuse("moving_tag.id", std::to_string(config.moving_tag.id), std::to_string(layout.moving_tag_id));
+  }
+  const auto same_size = [](double a, double b) { return std::abs(a - b) <= 1e-9 * b; };
+  if (!same_size(config.static_tag.size, layout.static_tag_size)) {
+    refuse("static_tag.size", FormatExact(config.static_tag.size) + " m", FormatExact(layout.static_tag_size) + " m");
+  }
+  if (!same_size(config.moving_tag.size, layout.moving_tag_size)) {
+    refuse("moving_tag.size", FormatExact(config.moving_tag.size) + " m", FormatExact(layout.moving_tag_size) + " m");
+  }
+  const bool rotation = config.measure == ProgressMeasure::kRotation;
+  if (rotation != layout.rotation) {
+    refuse("measure", rotation ? "\"rotation\"" : "\"displacement\"",
+           layout.rotation ? "a hinge (\"rotation\")" : "a slide (\"displacement\")");
+  }
+  if (!(config.axis.normalized().dot(layout.axis_in_static_tag) > 1.0 - 1e-9)) {
+    refuse("axis", Vector(config.axis.normalized()), Vector(layout.axis_in_static_tag) + " in the static tag's frame");
+  }
+}
+
+}  // namespace
+
+AprilTagSensorConfig LoadCameraSensorConfig(const std::string& path) {
+  AprilTagSensorConfig config = LoadSensorConfig(path);
+  if (config.camera.uri.empty()) {
+    throw SensorConfigError("sensor config '" + path + "': no \"camera\": a live sensor needs \"camera\" "
+                            "(its uri) and \"calibration\" (docs/sensing.md, Configuration file); a "
+                            "config without them serves only --sensor apriltag-sim");
+  }
+  return config;
+}
+
 AprilTagSensorConfig SensorConfigFor(const SensorChoice& sensor, const MujocoEnvironmentConfig& task) {
-  if (sensor.kind == SensorChoice::Kind::kAprilTag) return LoadSensorConfig(sensor.config_path);
+  if (sensor.kind == SensorChoice::Kind::kAprilTag) return LoadCameraSensorConfig(sensor.config_path);
   AprilTagSensorConfig config;
   if (!sensor.config_path.empty()) {
     config = LoadSensorConfig(sensor.config_path);
+    CheckMatchesScene(config, sensor.config_path, task.task.name);
   } else {
     const SceneTagLayout layout = DefaultSceneTagLayout(task.task.name);
     config.static_tag = {.id = layout.static_tag_id, .size = layout.static_tag_size};
@@ -116,8 +169,8 @@ std::unique_ptr<SuccessSensorFactory> MakeSensorFactory(const SensorChoice& sens
   MujocoSceneCameraConfig camera;
   camera.environment = task;
   camera.pixel_noise = sensor.pixel_noise;
-  // The scene shows its own tags: a config naming others fails visibly
-  // (the sensor sees no tag it knows), which is what a rehearsal is for.
+  // The scene shows its own tags (a config naming others was refused in
+  // SensorConfigFor).
   const SceneTagLayout layout = DefaultSceneTagLayout(task.task.name);
   camera.static_tag_image = Tag36h11Image(layout.static_tag_id);
   camera.moving_tag_image = Tag36h11Image(layout.moving_tag_id);

@@ -41,10 +41,16 @@ int SensorWorkers(const SensorChoice& sensor, int threads, int robot_cells);
 /// The component name: "sensor:apriltag", "sensor:apriltag-sim" (empty for none).
 std::string SensorComponent(const SensorChoice& sensor);
 
+/// LoadSensorConfig for a live sensor (--sensor apriltag, sense).
+/// @throws SensorConfigError naming the file, also when it has no camera.
+AprilTagSensorConfig LoadCameraSensorConfig(const std::string& path);
+
 /// The sensor configuration of `task` on the chosen sensor: the file's for
 /// apriltag; for apriltag-sim the rendered scene's tag layout, the task's
-/// threshold and rendered-camera rates, overridden by the file when given.
-/// @throws SensorConfigError from the file.
+/// threshold and rendered-camera rates, or the file when given (every field
+/// of it: unset ones take LoadSensorConfig's defaults).
+/// @throws SensorConfigError from the file; for apriltag without a camera,
+///         or apriltag-sim with tags, measure or axis other than the scene's.
 AprilTagSensorConfig SensorConfigFor(const SensorChoice& sensor, const MujocoEnvironmentConfig& task);
 
 /// The sensor factory (null for none). With a sensor the caller must run the

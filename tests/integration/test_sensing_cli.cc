@@ -10,6 +10,7 @@
 #include <fstream>
 #include <sstream>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include <catch2/catch.hpp>
@@ -266,19 +267,21 @@ TEST_CASE("evaluate names every aborted episode, and fails when the sensor judge
           "[integration][sensing]") {
   TempDir dir;
   FitBase(dir, "drawer");
-  // Tag ids the rendered scene does not hold: every episode is aborted at
-  // its start, none is a policy failure.
+  // The scene's tags, but no pose is plausible (the tags are more than 1 cm
+  // apart): every episode is aborted at its start, none is a policy failure.
   {
-    std::ofstream config(dir / "other_ids.json");
-    config << R"({"static_tag": {"id": 5, "size": 0.064}, "moving_tag": {"id": 6, "size": 0.064},
-                 "measure": "displacement", "axis": [0, 0, -1], "threshold": 0.18})";
+    std::ofstream config(dir / "blind.json");
+    config << R"({"static_tag": {"id": 0, "size": 0.064}, "moving_tag": {"id": 1, "size": 0.064},
+                 "measure": "displacement", "axis": [0, 0, -1], "threshold": 0.18,
+                 "max_tag_distance": 0.01})";
   }
   const Outcome blind = Run(dir, "evaluate --task drawer --policy drawer.json --episodes 2 --threads 1 "
-                                 "--sensor apriltag-sim --sensor-config other_ids.json");
+                                 "--sensor apriltag-sim --sensor-config blind.json");
   CHECK(blind.exit_code == 1);
   CHECK(blind.err.find("episode 0 (seed ") != std::string::npos);
   CHECK(blind.err.find("episode 1 (seed ") != std::string::npos);
-  CHECK(blind.err.find("static tag 5 not seen") != std::string::npos);
+  CHECK(blind.err.find("implausible relative pose of moving tag 1 to static tag 0") != std::string::npos);
+  CHECK(blind.err.find("at the start") != std::string::npos);
   CHECK(blind.err.find("all 2 episode(s) were aborted, none was judged") != std::string::npos);
   CHECK(blind.out.find("succeeded") == std::string::npos);
 
@@ -318,6 +321,33 @@ TEST_CASE("the sensor flags and tools refuse bad input with one clear line",
   CheckFails(Run(dir, evaluate + "--sensor apriltag --sensor-config missing.json"), 1, "evaluate",
              "missing.json");
   CheckFails(Run(dir, "sense"), 2, "sense", "--sensor-config");
+  // A file with apriltag-sim must describe the rendered scene's tags, measure and axis: other
+  // sizes would scale every measurement into wrong verdicts, other ids blind every episode.
+  const std::string drawer_tags = R"("static_tag": {"id": 0, "size": 0.064}, "moving_tag": {"id": 1, "size": 0.064})";
+  const std::vector<std::pair<std::string, std::string>> mismatches = {
+      {R"({"static_tag": {"id": 5, "size": 0.064}, "moving_tag": {"id": 1, "size": 0.064},
+           "measure": "displacement", "axis": [0, 0, -1], "threshold": 0.18})",
+       "static_tag.id is 5, but the drawer scene that --sensor apriltag-sim renders has 0"},
+      {R"({"static_tag": {"id": 0, "size": 0.08}, "moving_tag": {"id": 1, "size": 0.064},
+           "measure": "displacement", "axis": [0, 0, -1], "threshold": 0.18})",
+       "static_tag.size is 0.08 m, but the drawer scene that --sensor apriltag-sim renders has 0.064 m"},
+      {"{" + drawer_tags + R"(, "measure": "rotation", "axis": [0, 0, -1], "threshold": 0.3})",
+       "measure is \"rotation\""},
+      {"{" + drawer_tags + R"(, "measure": "displacement", "axis": [0, 0, 1], "threshold": 0.18})",
+       "axis is (0, 0, 1)"},
+  };
+  for (std::size_t i = 0; i < mismatches.size(); ++i) {
+    const std::string name = "mismatch" + std::to_string(i) + ".json";
+    testing::WriteText(dir / name, mismatches[i].first);
+    CheckFails(Run(dir, evaluate + "--sensor apriltag-sim --sensor-config " + name), 1, "evaluate",
+               mismatches[i].second);
+  }
+  // A live sensor's file needs a camera; the error names the file.
+  testing::WriteText(dir / "no_camera.json", "{" + drawer_tags +
+                                                 R"(, "measure": "displacement", "axis": [0, 0, -1], "threshold": 0.18})");
+  CheckFails(Run(dir, "sense --sensor-config no_camera.json"), 1, "sense", "'no_camera.json': no \"camera\"");
+  CheckFails(Run(dir, evaluate + "--sensor apriltag --sensor-config no_camera.json --threads 1"), 1, "evaluate",
+             "no_camera.json': no \"camera\"");
   // A camera that cannot be opened: an empty folder.
   std::filesystem::create_directories(dir / "empty");
   SaveCameraCalibration((dir / "camera.yaml").string(), testing::TestIntrinsics(), -1.0);

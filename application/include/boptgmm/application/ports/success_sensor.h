@@ -35,8 +35,8 @@ enum class SensingProblem {
   kMovingTagNotSeen,
   /// A tag id appears more than once: which one is meant cannot be told.
   kDuplicateTag,
-  /// The tags' relative pose is not plausible (too far apart, off the
-  /// measured axis, a reprojection error above the limit).
+  /// The tags' relative pose is not plausible (the tags too far apart, a
+  /// reprojection error above the limit, a non-finite pose).
   kImplausiblePose,
   /// A frame does not have the calibrated size.
   kWrongFrameSize,
