@@ -29,6 +29,7 @@
 #include "boptgmm/application/ports/success_sensor.h"
 #include "boptgmm/domain/errors.h"
 #include "tag_measurer.h"
+#include "vision_io.h"
 
 namespace boptgmm {
 namespace {
@@ -461,7 +462,8 @@ class LiveTagSensorFactory final : public SuccessSensorFactory {
       throw InvalidArgument("the apriltag sensor has one camera, which serves cell 0 only; asked for cell " +
                             std::to_string(cell));
     }
-    std::unique_ptr<CameraSource> source = OpenCameraSource(config_.camera);
+    std::unique_ptr<CameraSource> source =
+        OpenCameraSource(vision::CameraAtCalibratedSize(config_.camera, config_.intrinsics));
     const bool device = config_.camera.uri.rfind("v4l2:", 0) == 0;
     return std::make_unique<LiveTagSensor>(config_, info_, std::move(source), device);
   }

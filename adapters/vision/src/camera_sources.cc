@@ -77,6 +77,15 @@ class QuietOpenCvLog {
 
 }  // namespace
 
+CameraSourceConfig CameraAtCalibratedSize(const CameraSourceConfig& config, const CameraIntrinsics& intrinsics) {
+  CameraSourceConfig asked = config;
+  if (config.uri.rfind("v4l2:", 0) == 0 && config.width == 0 && config.height == 0) {
+    asked.width = intrinsics.width;
+    asked.height = intrinsics.height;
+  }
+  return asked;
+}
+
 std::string ReadGrayImage(const std::filesystem::path& file, cv::Mat* image) {
   const QuietOpenCvLog quiet;
   try {

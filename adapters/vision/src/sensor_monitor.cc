@@ -20,6 +20,7 @@
 #include "boptgmm/domain/errors.h"
 #include "boptgmm/infrastructure/atomic_file.h"
 #include "tag_measurer.h"
+#include "vision_io.h"
 
 namespace boptgmm {
 namespace {
@@ -43,7 +44,7 @@ void Caption(cv::Mat* image, const std::string& text, cv::Point at, const cv::Sc
 }  // namespace
 
 struct SensorMonitor::State {
-  explicit State(const AprilTagSensorConfig& c) : config(c), source(OpenCameraSource(c.camera)), measurer(c) {}
+  explicit State(const AprilTagSensorConfig& c) : config(c), source(OpenCameraSource(vision::CameraAtCalibratedSize(c.camera, c.intrinsics))), measurer(c) {}
   AprilTagSensorConfig config;
   std::unique_ptr<CameraSource> source;
   vision::TagMeasurer measurer;

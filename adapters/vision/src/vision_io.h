@@ -9,9 +9,16 @@
 
 #include <opencv2/core.hpp>
 
+#include "boptgmm/adapters/vision/apriltag_sensor.h"
 #include "boptgmm/application/ports/camera.h"
 
 namespace boptgmm::vision {
+
+// The camera `config` asks for: a V4L2 device without a size of its own is
+// asked for the calibration's (`intrinsics`), so a device whose default
+// differs fails when it is opened instead of giving every frame the wrong
+// size. Recordings and sizes set in the config are left as they are.
+CameraSourceConfig CameraAtCalibratedSize(const CameraSourceConfig& config, const CameraIntrinsics& intrinsics);
 
 // The image files (.png .jpg .jpeg .pgm .bmp, any case) directly in
 // `folder`, sorted by file name. @throws SensorUnavailable naming the folder

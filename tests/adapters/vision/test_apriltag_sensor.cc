@@ -28,6 +28,7 @@
 #include "drawn_tags.h"
 #include "boptgmm/adapters/vision/apriltag_sensor.h"
 #include "boptgmm/adapters/vision/sensor_tools.h"
+#include "vision_io.h"
 
 namespace boptgmm {
 namespace {
@@ -524,4 +525,29 @@ TEST_CASE("Rotations that straddle ±pi: Start's reference and the monitor's pro
 }
 
 }  // namespace
+
+TEST_CASE("A V4L2 device without a size of its own is asked for the calibrated size", "[adapters][vision]") {
+  const CameraIntrinsics k{
+      .width = 1280, .height = 720, .fx = 900, .fy = 900, .cx = 640, .cy = 360, .distortion = {}};
+  CameraSourceConfig device;
+  device.uri = "v4l2:/dev/video0";
+  const CameraSourceConfig asked = vision::CameraAtCalibratedSize(device, k);
+  CHECK(asked.width == 1280);
+  CHECK(asked.height == 720);
+  CHECK(asked.uri == device.uri);
+  // A size in the config stands (the device's readback check refuses it if
+  // it differs from what the device delivers; the frames then do not match
+  // the calibration and are named wrong_frame_size).
+  device.width = 640;
+  device.height = 480;
+  CHECK(vision::CameraAtCalibratedSize(device, k).width == 640);
+  // Recordings have their own size.
+  CameraSourceConfig video;
+  video.uri = "video:run.avi";
+  CHECK(vision::CameraAtCalibratedSize(video, k).width == 0);
+  CameraSourceConfig images;
+  images.uri = "images:frames";
+  CHECK(vision::CameraAtCalibratedSize(images, k).height == 0);
+}
+
 }  // namespace boptgmm

@@ -61,8 +61,10 @@ struct CameraSourceConfig {
   /// "v4l2:/dev/video0" (or "v4l2:0"), "video:PATH", "images:DIR" (files
   /// sorted by name); empty when the frames come from a SceneCamera.
   std::string uri;
-  /// Capture size and rate asked of a V4L2 device (0 = the device's
-  /// default); a recording must have the calibrated size.
+  /// Capture size and rate asked of a V4L2 device. A size of 0 × 0 asks
+  /// for the calibration's size (a sensor's camera; a device that cannot
+  /// give it fails at open), fps 0 for the device's default rate. A
+  /// recording must have the calibrated size.
   int width = 0;
   int height = 0;
   double fps = 0.0;
