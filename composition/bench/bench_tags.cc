@@ -11,6 +11,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstring>
 #include <iomanip>
 #include <iostream>
@@ -21,10 +22,13 @@
 
 #include <Eigen/Geometry>
 
+#include "apriltag_sensor_internal.h"
 #include "bench_args.h"
 #include "bench_commands.h"
 #include "boptgmm/adapters/vision/apriltag_sensor.h"
+#include "boptgmm/application/ports/environment.h"
 #include "synthetic_tags.h"
+#include "synthetic_video.h"
 #include "tag_measurer.h"
 
 namespace boptgmm::bench {
@@ -41,11 +45,13 @@ struct Arguments {
   double tag_size = 0.08;  // black square (m)
   bool accuracy = true;
   double quad_decimate = 1.0;  // detector.quad_decimate of every measurer
+  bool live = false;           // the live sensor on 30 fps recordings instead
+  std::string scratch = "/tmp";  // where --live writes its videos
 };
 
 void PrintHelp() {
   std::cout << "usage: bopt-gmm-bench tags [--repeats N] [--threads T] [--tag-size M] [--quad-decimate D]\n"
-               "                            [--no-accuracy]\n\n"
+               "                            [--no-accuracy] [--live [--scratch DIR]]\n\n"
                "Times TagMeasurer::Measure (detection + pose of two tags) on synthetic 640x480 and\n"
                "1280x720 frames (N frames each, default 40) on one thread, frames/s on 1 and T\n"
                "threads (default 2, each with its own measurer), then measures reference, displaced\n"
@@ -53,7 +59,13 @@ void PrintHelp() {
                "methods, with and without the corner refinement, and prints the error\n"
                "distributions (median, 95th percentile, max) per distance band. --quad-decimate D\n"
                "(default 1) is the detector's: quads found on the image decimated by D, corners\n"
-               "refined on the full one.\n";
+               "refined on the full one.\n\n"
+               "--live [--scratch DIR]: instead, writes 150-frame 30 fps videos of the typical\n"
+               "frames (640x480 and 1280x720; MJPG as an MJPEG camera sends them, Y800\n"
+               "uncompressed as a YUYV camera does; into DIR, default /tmp, removed after) and\n"
+               "runs the live sensor on them paced at 30 fps, as a V4L2 camera delivers, with 1\n"
+               "and T detection threads: captured, measured and dropped frames, measured\n"
+               "frames/s, and whether the last window is a valid measurement.\n";
 }
 
 CameraIntrinsics Camera(int width, int height, double f) {
@@ -177,6 +189,54 @@ void TimeFrames(const Arguments& args) {
       }
     }
   }
+}
+
+// The live sensor (capture thread + detection threads) on a paced 30 fps
+// recording of realistic frames: whether detection keeps up.
+int Live(const Arguments& args) {
+  constexpr int kFrames = 150;
+  std::cout << "live sensor on " << kFrames << "-frame 30 fps videos of the typical frames, paced "
+            << "(delivered at their frame times, a frame still waiting when the next arrives is dropped);\n"
+            << "MJPG as an MJPEG camera sends them (JPEG smooths the pixel noise), Y800 uncompressed as a\n"
+            << "YUYV camera does:\n"
+            << "  size      codec  threads  captured  measured  dropped  wall_s  measured_frames/s  last window\n";
+  for (const CameraIntrinsics& intrinsics : {Vga(), Hd()}) {
+    for (const std::string codec : {"MJPG", "Y800"}) {
+      const std::string path =
+          args.scratch + "/bopt-gmm-bench-live-" + std::to_string(intrinsics.width) + "-" + codec + ".avi";
+      if (!testing::WriteSyntheticVideo(path, TypicalFrames(intrinsics, args.tag_size), kFrames, 30.0, codec)) {
+        std::cerr << "bopt-gmm-bench tags: cannot write " << path << " (OpenCV's FFmpeg writer, " << codec << ")\n";
+        return 1;
+      }
+      for (const int threads : {1, args.threads}) {
+        AprilTagSensorConfig config = Config(intrinsics, args.tag_size, PoseMethod::kIppe, args.quad_decimate);
+        config.camera.uri = "video:" + path;
+        config.camera.paced = true;
+        config.detection_threads = threads;
+        const auto sensor = MakeAprilTagSensorFactory(config)->Create(0);
+        const auto began = Stopwatch::now();
+        Observation observation;
+        (void)sensor->Start(1, observation);
+        vision::LiveSensorCounts counts;
+        for (int wait = 0; wait < 12000; ++wait) {  // at most 120 s
+          counts = vision::CountsOf(*sensor);
+          if (counts.source_ended && counts.measured + counts.dropped == counts.captured) break;
+          std::this_thread::sleep_for(std::chrono::milliseconds(10));
+        }
+        const double seconds = std::chrono::duration<double>(Stopwatch::now() - began).count();
+        // The last frames must be valid measurements, or the rate means nothing.
+        const SuccessMeasurement end = sensor->Finish(observation);
+        std::cout << "  " << std::setw(4) << intrinsics.width << "x" << std::left << std::setw(5)
+                  << intrinsics.height << std::right << "  " << codec << "  " << std::setw(7) << threads << "  "
+                  << std::setw(8) << counts.captured << "  " << std::setw(8) << counts.measured << "  "
+                  << std::setw(7) << counts.dropped << std::fixed << std::setprecision(2) << "  " << std::setw(6)
+                  << seconds << std::setprecision(1) << "  " << std::setw(17) << counts.measured / seconds << "  "
+                  << (end.valid ? "valid" : "INVALID: " + sensor->Explain(end)) << "\n";
+      }
+      std::remove(path.c_str());
+    }
+  }
+  return 0;
 }
 
 struct Variant {
@@ -323,6 +383,10 @@ int RunTags(int argc, char** argv) {
         std::cerr << "bopt-gmm-bench tags: --quad-decimate needs a number in [1, 8]\n";
         return 2;
       }
+    } else if (std::strcmp(argv[i], "--live") == 0) {
+      args.live = true;
+    } else if (std::strcmp(argv[i], "--scratch") == 0 && has_value) {
+      args.scratch = argv[++i];
     } else if (std::strcmp(argv[i], "--no-accuracy") == 0) {
       args.accuracy = false;
     } else if (std::strcmp(argv[i], "--help") == 0 || std::strcmp(argv[i], "-h") == 0) {
@@ -335,6 +399,7 @@ int RunTags(int argc, char** argv) {
     }
   }
   std::cout << "bopt-gmm-bench tags: hardware threads " << std::thread::hardware_concurrency() << "\n";
+  if (args.live) return Live(args);
   TimeFrames(args);
   if (args.accuracy) Accuracy(args);
   return 0;
