@@ -54,25 +54,18 @@ bool HasExtension(const char* extensions, const char* name) {
   return false;
 }
 
-// One EGL display for the whole process: eglTerminate would end the contexts
-// of every camera on it, so the last camera to go terminates it.
+// One EGL display for the whole process, opened by the first camera and kept
+// until the process ends: eglTerminate would end the contexts of every camera
+// on it, and terminating it when the last camera goes unloads Mesa's driver,
+// which leaks (LeakSanitizer: 240 bytes from llvmpipe and LLVM 15 per
+// terminate, Mesa 22.3) and makes the next camera load it again.
 class SharedDisplay {
  public:
   static EGLDisplay Acquire() {
     SharedDisplay& shared = Instance();
     std::lock_guard<std::mutex> lock(shared.mutex_);
-    if (shared.users_ == 0) shared.display_ = Open();
-    ++shared.users_;
+    if (shared.display_ == EGL_NO_DISPLAY) shared.display_ = Open();
     return shared.display_;
-  }
-
-  static void Release() noexcept {
-    SharedDisplay& shared = Instance();
-    std::lock_guard<std::mutex> lock(shared.mutex_);
-    if (--shared.users_ == 0) {
-      eglTerminate(shared.display_);
-      shared.display_ = EGL_NO_DISPLAY;
-    }
   }
 
  private:
@@ -109,7 +102,6 @@ class SharedDisplay {
 
   std::mutex mutex_;
   EGLDisplay display_ = EGL_NO_DISPLAY;
-  int users_ = 0;
 };
 
 // Arguments of the guarded renderer calls (MuJoCo's C functions report
@@ -356,7 +348,6 @@ class MujocoSceneCamera final : public SceneCamera {
       egl_context_ = EGL_NO_CONTEXT;
     }
     context_made_ = false;
-    if (display_ != EGL_NO_DISPLAY) SharedDisplay::Release();
     display_ = EGL_NO_DISPLAY;
   }
 
