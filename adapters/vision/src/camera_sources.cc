@@ -233,8 +233,10 @@ class VideoFileSource final : public CameraSource {
       throw SensorUnavailable("video file '" + path_ + "' does not exist or is not a file");
     }
     // FFmpeg first (it reads the common containers and gives presentation
-    // times); any other backend OpenCV has otherwise.
-    const bool opened = capture_.open(path_, cv::CAP_FFMPEG) || capture_.open(path_, cv::CAP_ANY);
+    // times), then GStreamer. Not CAP_ANY: it also tries gphoto2, which
+    // enumerates the USB bus (and could open a camera attached to it) and
+    // leaks libusb's device list (LeakSanitizer), for a file that is no video.
+    const bool opened = capture_.open(path_, cv::CAP_FFMPEG) || capture_.open(path_, cv::CAP_GSTREAMER);
     if (!opened || !capture_.isOpened()) {
       throw SensorUnavailable("video file '" + path_ + "' cannot be opened (not a video OpenCV can decode)");
     }
